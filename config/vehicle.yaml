@@ -1,0 +1,82 @@
+# Planar 54-body model of one side of a tracked excavator (the seed paper's Figure 1b).
+# Every value: {value, unit, source}. source is `seed` where the paper gives the value, otherwise
+# `assumed: <reason>` (the paper does not give it) or `derived: <from what>`.
+# Frames: see track_sim/config.py (ground x forward, y up; chassis frame at the chassis centre of
+# mass; link frame at the link centre of mass, x along the pitch line, y towards the wheels).
+# Body numbers: 1 ground, 2 chassis, 3 sprocket, 4 idler, 5-11 lower rollers, 12 upper roller,
+# 13-54 track links. Sprocket at the rear, idler at the front, travel forward (+x): a link goes
+# sprocket -> upper span -> idler -> ground -> sprocket, as link 13 does in the paper.
+
+simulation:
+  dt: {value: 4.0e-4, unit: s, source: "assumed: converged peak roller force and stable (lessons-sim: 4e-4 converged, stable to ~7e-4); to be confirmed by the dt study"}
+  gravity: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity"}
+  settle_time: {value: 1.5, unit: s, source: "assumed: mean ground force within 0.5 % of the weight ~0.6 s after a 3 mm drop (lessons-sim)"}
+  drop_height: {value: 0.003, unit: m, source: "assumed: grouser tips 3 mm above the ground at assembly (lessons-sim)"}
+  pin_damping: {value: 20.0, unit: N m s/rad, source: "assumed: damps the upper span's 4-8 Hz string mode; 100 chattered (lessons-sim)"}
+  max_penetration: {value: 0.05, unit: m, source: "assumed: 50 mm is ~80x the static roller penetration; deeper means the step diverged"}
+  max_speed: {value: 50.0, unit: m/s, source: "assumed: 40x the track speed; faster means the step diverged"}
+
+drive:
+  sprocket_speed: {value: 4.0, unit: rad/s, source: "assumed: 1.17 m/s = 4.2 km/h, an excavator's high travel speed range (paper does not give speed)"}
+  ramp_time: {value: 1.0, unit: s, source: "assumed: smooth (cosine) ramp, gentle against chain whip"}
+  max_acceleration: {value: 6.0, unit: rad/s^2, source: "assumed: about pi/2 x the ramp's mean acceleration, the cosine ramp's peak"}
+  drawbar_force: {value: 5000.0, unit: N, source: "assumed: rolling resistance ~5 % of the side's weight, resisting travel"}
+
+chassis:
+  mass: {value: 9500.0, unit: kg, source: "assumed: half of a ~21 t excavator less its track chain and wheels (modelled per side)"}
+  inertia: {value: 11000.0, unit: kg m^2, source: "assumed: m (3.5^2 + 1.2^2) / 12, a 3.5 m x 1.2 m block about its centre"}
+
+chain:
+  links: {value: 42, unit: "-", source: seed}
+  pitch: {value: 0.175, unit: m, source: seed}
+  link_mass: {value: 18.7, unit: kg, source: seed}
+  link_inertia: {value: 0.09, unit: kg m^2, source: "assumed: m (0.20^2 + 0.15^2) / 12 for a 200 x 150 mm link section; to be derived from the FE mesh"}
+  width: {value: 0.5, unit: m, source: seed}
+  shoe_length: {value: 0.1989, unit: m, source: seed}
+  pin_y: {value: 0.030, unit: m, source: "assumed: centre of mass ~30 mm below the pin line (shoe plate and grousers below it); to be derived from the FE mesh"}
+  bushing_radius: {value: 0.0295, unit: m, source: "assumed: 59 mm bushing, usual for a 171-175 mm pitch chain"}
+  rail_y: {value: 0.075, unit: m, source: "assumed: running surface 45 mm above the pin line (link rail height ~100 mm)"}
+  rail_half_length: {value: 0.085, unit: m, source: "assumed: running surface over nearly the whole pitch, rounded ends"}
+  grouser_x: {value: [-0.065, 0.0, 0.065], unit: m, source: "assumed: triple grouser evenly on the 198.9 mm plate (paper's Figure 12 shows three contact points)"}
+  grouser_y: {value: -0.055, unit: m, source: "assumed: grouser tips 85 mm below the pin line (plate under the rails, 25 mm grousers)"}
+
+sprocket:
+  teeth: {value: 21, unit: "-", source: seed}
+  pitch_diameter: {value: 0.594, unit: m, source: seed}
+  tooth_pitch: {value: 0.0875, unit: m, source: seed}
+  position: {value: [-1.40, -0.40], unit: m, source: "assumed: rear drive, 1.4 m behind the chassis centre of mass"}
+  mass: {value: 150.0, unit: kg, source: "assumed: cast sprocket with hub of ~0.6 m"}
+  inertia: {value: 7.0, unit: kg m^2, source: "assumed: m r^2 / 2 with r = 0.3 m"}
+  flank_angle: {value: 20.0, unit: deg, source: "assumed: a 20 deg, 40 mm flank never skipped in lessons-sim"}
+  flank_height: {value: 0.040, unit: m, source: "assumed: see flank_angle"}
+  seat_clearance: {value: 0.001, unit: m, source: "assumed: 1 mm between seat and bushing"}
+
+idler:
+  position: {value: [1.34, -0.40], unit: m, source: "assumed: front idler level with the sprocket; x is solved for exact chain closure"}
+  radius: {value: 0.24, unit: m, source: "assumed: 480 mm tread diameter"}
+  mass: {value: 120.0, unit: kg, source: "assumed: cast idler"}
+  inertia: {value: 4.0, unit: kg m^2, source: "assumed: ~m r^2 / 2"}
+  pretension_offset: {value: 0.0, unit: m, source: "assumed: exact closure; a pinned idler at closure already carries ~13 kN (lessons-sim)"}
+
+lower_rollers:
+  x: {value: [-1.0, -0.675, -0.35, -0.025, 0.30, 0.625, 0.95], unit: m, source: "assumed: seven rollers evenly between sprocket and idler, 325 mm apart"}
+  y: {value: -0.575, unit: m, source: "assumed: 8 mm below the sprocket-idler bottom tangent, so they carry the span"}
+  radius: {value: 0.085, unit: m, source: "assumed: 170 mm tread diameter"}
+  mass: {value: 25.0, unit: kg, source: "assumed: small track roller"}
+  inertia: {value: 0.1, unit: kg m^2, source: "assumed: ~m r^2 / 2 with hub"}
+
+upper_roller:
+  position: {value: [0.0, -0.20], unit: m, source: "assumed: mid-span, lifts the upper span ~8 mm above the sprocket-idler top tangent"}
+  radius: {value: 0.06, unit: m, source: "assumed: 120 mm carrier roller"}
+  mass: {value: 10.0, unit: kg, source: "assumed: carrier roller"}
+  inertia: {value: 0.02, unit: kg m^2, source: "assumed: ~m r^2 / 2"}
+
+contact:
+  sprocket_stiffness: {value: 5.0e6, unit: N/m, source: seed}
+  sprocket_damping: {value: 1.34e4, unit: N s/m, source: "seed: text reads '1.34 x 10~' (exponent lost); read as 1.34e4, damping ratio ~0.7 for one link on 5e6 N/m"}
+  roller_stiffness: {value: 2.5e7, unit: N/m, source: seed}
+  roller_damping: {value: 1.52e4, unit: N s/m, source: seed}
+  ground_stiffness: {value: 1.0e6, unit: N/m, source: seed}
+  ground_damping: {value: 6.1e3, unit: N s/m, source: "seed: text reads '6.1 x 101' (exponent garbled); read as 6.1e3: 6.1e1 would leave a link on the ground almost undamped (ratio 0.01)"}
+  friction: {value: 0.1, unit: "-", source: seed}
+  friction_slip_speed: {value: 0.01, unit: m/s, source: "assumed: regularised Coulomb mu v / sqrt(v^2 + eps^2), eps = 0.01 m/s worked (lessons-sim)"}

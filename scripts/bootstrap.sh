@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# One bootstrap for both README commands: creates .venv from nothing (pinned versions), fixes the
+# ROS wheels' CMake exports, builds and installs the track_msgs interfaces (msg_defs/) into the venv,
+# and installs this project editable. Each stage is keyed by a hash of its inputs and skipped when
+# nothing changed, so a re-run takes about a second. After it, with nothing sourced:
+#   .venv/bin/python -c "import rclpy, track_msgs.msg"
+# usage: scripts/bootstrap.sh [--force]      (--force redoes every stage)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+VENV=$ROOT/.venv
+STAMPS=$VENV/.track-twin-stamps
+FORCE=0
+for a in "$@"; do
+  case $a in
+    --force) FORCE=1 ;;
+    *) echo "bootstrap: unknown option $a (only --force)" >&2; exit 2 ;;
+  esac
+done
+
+say() { printf '[bootstrap] %s\n' "$*" >&2; }
+die() { printf '[bootstrap] error: %s\n' "$*" >&2; exit 1; }
+hash_files() { cat "$@" | sha256sum | cut -c1-16; }
+stamp_ok() { [ "$FORCE" = 0 ] && [ -f "$STAMPS/$1" ] && [ "$(cat "$STAMPS/$1")" = "$2" ]; }
+stamp_set() { mkdir -p "$STAMPS"; echo "$2" >"$STAMPS/$1"; }
+
+# --- 0. a Python the ROS wheels exist for (cp310-cp312) ------------------------------------------
+PYTHON=${PYTHON:-python3}
+if [ ! -x "$VENV/bin/python" ]; then
+  command -v "$PYTHON" >/dev/null || die "no $PYTHON on PATH (set PYTHON=/path/to/python3.11)"
+  "$PYTHON" -c 'import sys; sys.exit(0 if (3, 10) <= sys.version_info[:2] <= (3, 12) else 1)' ||
+    die "$("$PYTHON" --version 2>&1) found; the ROS 2 Jazzy wheels need Python 3.10-3.12 (set PYTHON=...)"
+  say "creating .venv with $("$PYTHON" --version 2>&1)"
+  "$PYTHON" -m venv "$VENV"
+  FORCE_DEPS=1
+fi
+mkdir -p "$STAMPS"
+exec 9>"$STAMPS/.lock"
+flock 9  # two README commands started at once wait for each other here
+
+# --- 1. pinned dependencies ------------------------------------------------------------------------
+deps_key=$(hash_files requirements.in constraints.txt)
+if [ "${FORCE_DEPS:-0}" = 1 ] || ! stamp_ok deps "$deps_key"; then
+  say "installing pinned dependencies (requirements.in under constraints.txt; ~1 min on a fresh machine)"
+  "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r requirements.in -c constraints.txt ||
+    die "pip install failed (see above); nothing else was changed"
+  # The ROS wheels' exported CMake targets name the wheel build machine's Python include dirs.
+  "$VENV/bin/python" - <<'PY'
+import glob, os, sys, sysconfig
+import numpy
+venv = sys.prefix
+fixes = {
+    "/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include": numpy.get_include(),
+    "/opt/python/cp311-cp311/include/python3.11": sysconfig.get_paths()["include"],
+}
+n = 0
+for path in glob.glob(os.path.join(venv, "share", "**", "*.cmake"), recursive=True):
+    with open(path) as f:
+        text = f.read()
+    new = text
+    for old, rep in fixes.items():
+        new = new.replace(old, rep)
+    if new != text:
+        with open(path, "w") as f:
+            f.write(new)
+        n += 1
+print(f"[bootstrap] CMake export fix: {n} files rewritten")
+PY
+  stamp_set deps "$deps_key"
+  rm -f "$STAMPS/msgs" "$STAMPS/project"
+fi
+
+# --- 2. track_msgs from msg_defs/ ------------------------------------------------------------------
+msgs_key=$deps_key-$(hash_files msg_defs/package.xml msg_defs/CMakeLists.txt msg_defs/msg/*.msg)
+if ! stamp_ok msgs "$msgs_key"; then
+  command -v cmake >/dev/null || die "cmake not found (Debian: apt-get install cmake g++)"
+  say "building track_msgs from msg_defs/ (~30 s)"
+  rm -rf build/msg_defs
+  export AMENT_PREFIX_PATH=$VENV CMAKE_PREFIX_PATH=$VENV PATH=$VENV/bin:$PATH
+  log=$ROOT/build/msg_defs.log
+  mkdir -p build
+  if ! { cmake -S msg_defs -B build/msg_defs -DCMAKE_INSTALL_PREFIX="$VENV" \
+          -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release &&
+        cmake --build build/msg_defs -j "$(nproc)" &&
+        cmake --install build/msg_defs; } >"$log" 2>&1; then
+    tail -30 "$log" >&2
+    die "building msg_defs failed; full log in $log"
+  fi
+  "$VENV/bin/python" -c "import rclpy, track_msgs.msg" || die "track_msgs built but does not import"
+  stamp_set msgs "$msgs_key"
+fi
+
+# --- 3. this project, editable ---------------------------------------------------------------------
+proj_key=$deps_key-$(hash_files setup.py package.xml)
+if ! stamp_ok project "$proj_key"; then
+  say "installing track-twin (editable)"
+  "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e . ||
+    die "pip install -e . failed"
+  stamp_set project "$proj_key"
+fi
+

@@ -1,0 +1,34 @@
+"""track-twin: ament_python package (installable with pip or colcon).
+
+Three Python packages: track_sim (rigid multibody dynamics), track_fe (link FE, modal stress),
+track_twin (the ROS 2 suite and tools). Console scripts are added here as the tools appear.
+"""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "track_twin"
+
+setup(
+    name="track-twin",
+    version="0.1.0",
+    description="Digital twin of a tracked vehicle's track chain: multibody dynamics and link stresses",
+    license="Apache-2.0",
+    python_requires=">=3.10,<3.13",
+    packages=find_packages(include=["track_sim*", "track_fe*", "track_twin*"]),
+    package_data={"track_twin": ["py.typed"], "track_sim": ["py.typed"], "track_fe": ["py.typed"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
+    ],
+    install_requires=["numpy", "scipy", "pyyaml"],
+    extras_require={"test": ["pytest", "pytest-timeout", "hypothesis", "ruff"]},
+    zip_safe=True,
+    entry_points={
+        "console_scripts": [
+            "track-twin = track_twin.cli:main",
+        ],
+    },
+)

@@ -1,0 +1,31 @@
+"""Shared test fixtures.
+
+DDS isolation: every test session gets its own ROS_DOMAIN_ID (from the process id) and
+localhost-only discovery, set before anything initialises rclpy, so parallel runs (two CI jobs,
+a developer's running twin) never cross-talk. Child processes inherit the environment.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+CONFIG = REPO / "config"
+
+os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))  # 100-199: apart from users' 0-99
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.pop("ROS_LOCALHOST_ONLY", None)
+os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+
+
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def config_dir() -> Path:
+    return CONFIG

@@ -1,0 +1,1 @@
+"""track_fe: FE model of one track link, modal reduction, Duhamel filter, stresses. No rclpy."""

@@ -1,0 +1,147 @@
+"""Schema of ``config/vehicle.yaml``: every parameter of the planar vehicle model.
+
+Frames (used everywhere in the project):
+
+* ground frame: x forward (direction of travel), y up, angles counter-clockwise;
+* chassis frame: origin at the chassis centre of mass, axes parallel to the ground frame at rest;
+  wheel positions are given in it;
+* link frame: origin at the link's centre of mass, x along the pitch line from the link's rear pin
+  (joint with the previous link) to its front pin, y normal to it towards the wheels (inside the
+  track loop: up on the ground span), z across the track width. The pins lie at
+  ``(-pitch/2, pin_y)`` and ``(+pitch/2, pin_y)``. The FE model of the link (track_fe) uses the same
+  frame, so a contact point ``(px, py)`` of the simulation is a point of the FE mesh.
+
+Loading returns a :class:`track_twin.config.Section` tree; :func:`load_vehicle_config` also runs
+the cross-field checks (chain pitch twice the tooth pitch, pitch diameter consistent with the
+tooth count, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from track_twin.config import ConfigError, Param, Section, load
+
+__all__ = ["VEHICLE_SCHEMA", "load_vehicle_config", "ConfigError"]
+
+VEHICLE_SCHEMA = {
+    "simulation": {
+        "dt": Param(float, "s", gt=0.0, le=0.01, doc="integration time step"),
+        "gravity": Param(float, "m/s^2", ge=0.0, le=100.0),
+        "settle_time": Param(float, "s", ge=0.0, le=60.0, doc="settle phase before the drive ramps up"),
+        "drop_height": Param(float, "m", ge=0.0, le=0.1, doc="grouser tips above the ground at assembly"),
+        "pin_damping": Param(float, "N m s/rad", ge=0.0, le=1.0e4,
+                             doc="rotational damping of each chain pin (relative rotation rate)"),
+        "max_penetration": Param(float, "m", gt=0.0, le=0.5, doc="a contact deeper than this diverged"),
+        "max_speed": Param(float, "m/s", gt=0.0, le=1.0e3, doc="a body faster than this diverged"),
+    },
+    "drive": {
+        "sprocket_speed": Param(float, "rad/s", ge=0.0, le=50.0,
+                                doc="steady sprocket speed relative to the chassis (forward travel)"),
+        "ramp_time": Param(float, "s", gt=0.0, le=60.0, doc="smooth ramp from rest to sprocket_speed"),
+        "max_acceleration": Param(float, "rad/s^2", gt=0.0, le=1.0e3,
+                                  doc="bound on the sprocket acceleration when following commands"),
+        "drawbar_force": Param(float, "N", ge=0.0, le=1.0e6, doc="resisting force on the chassis while driving"),
+    },
+    "chassis": {
+        "mass": Param(float, "kg", gt=0.0, le=1.0e6),
+        "inertia": Param(float, "kg m^2", gt=0.0, le=1.0e7),
+    },
+    "chain": {
+        "links": Param(int, "-", ge=3, le=1000),
+        "pitch": Param(float, "m", gt=0.0, le=2.0, doc="distance between the two pin centres of a link"),
+        "link_mass": Param(float, "kg", gt=0.0, le=1.0e4),
+        "link_inertia": Param(float, "kg m^2", gt=0.0, le=1.0e3, doc="about the link's centre of mass"),
+        "width": Param(float, "m", gt=0.0, le=5.0),
+        "shoe_length": Param(float, "m", gt=0.0, le=2.0),
+        "pin_y": Param(float, "m", ge=-0.5, le=0.5, doc="pin line in the link frame"),
+        "bushing_radius": Param(float, "m", gt=0.0, le=0.5, doc="outer radius of the bushing the teeth drive"),
+        "rail_y": Param(float, "m", ge=-0.5, le=0.5, doc="running surface (rollers, idler) in the link frame"),
+        "rail_half_length": Param(float, "m", gt=0.0, le=1.0, doc="half length of the running surface along x"),
+        "grouser_x": Param(list, "m", ge=-1.0, le=1.0, length=3, doc="x of the three grouser tips"),
+        "grouser_y": Param(float, "m", ge=-0.5, le=0.5, doc="y of the grouser tips in the link frame"),
+    },
+    "sprocket": {
+        "teeth": Param(int, "-", ge=3, le=200),
+        "pitch_diameter": Param(float, "m", gt=0.0, le=5.0),
+        "tooth_pitch": Param(float, "m", gt=0.0, le=1.0),
+        "position": Param(list, "m", length=2, ge=-20.0, le=20.0, doc="centre in the chassis frame"),
+        "mass": Param(float, "kg", gt=0.0, le=1.0e5),
+        "inertia": Param(float, "kg m^2", gt=0.0, le=1.0e5),
+        "flank_angle": Param(float, "deg", ge=0.0, lt=80.0, doc="flank inclination from the radial direction"),
+        "flank_height": Param(float, "m", gt=0.0, le=0.5, doc="radial height of the flanks above the seat"),
+        "seat_clearance": Param(float, "m", ge=0.0, le=0.05, doc="seat radius minus bushing radius"),
+    },
+    "idler": {
+        "position": Param(list, "m", length=2, ge=-20.0, le=20.0,
+                          doc="centre in the chassis frame; x is the first guess of the closure solve"),
+        "radius": Param(float, "m", gt=0.0, le=5.0, doc="tread radius (runs on the rails)"),
+        "mass": Param(float, "kg", gt=0.0, le=1.0e5),
+        "inertia": Param(float, "kg m^2", gt=0.0, le=1.0e5),
+        "pretension_offset": Param(float, "m", ge=-0.1, le=0.1,
+                                   doc="idler moved forward of exact chain closure by this much (tightens)"),
+    },
+    "lower_rollers": {
+        "x": Param(list, "m", length=7, ge=-20.0, le=20.0, doc="centres in the chassis frame"),
+        "y": Param(float, "m", ge=-20.0, le=20.0),
+        "radius": Param(float, "m", gt=0.0, le=2.0),
+        "mass": Param(float, "kg", gt=0.0, le=1.0e4),
+        "inertia": Param(float, "kg m^2", gt=0.0, le=1.0e4),
+    },
+    "upper_roller": {
+        "position": Param(list, "m", length=2, ge=-20.0, le=20.0),
+        "radius": Param(float, "m", gt=0.0, le=2.0),
+        "mass": Param(float, "kg", gt=0.0, le=1.0e4),
+        "inertia": Param(float, "kg m^2", gt=0.0, le=1.0e4),
+    },
+    "contact": {
+        "sprocket_stiffness": Param(float, "N/m", gt=0.0, le=1.0e12),
+        "sprocket_damping": Param(float, "N s/m", ge=0.0, le=1.0e9),
+        "roller_stiffness": Param(float, "N/m", gt=0.0, le=1.0e12, doc="rollers and idler"),
+        "roller_damping": Param(float, "N s/m", ge=0.0, le=1.0e9),
+        "ground_stiffness": Param(float, "N/m", gt=0.0, le=1.0e12, doc="per grouser tip"),
+        "ground_damping": Param(float, "N s/m", ge=0.0, le=1.0e9),
+        "friction": Param(float, "-", ge=0.0, le=2.0, doc="Coulomb coefficient, ground"),
+        "friction_slip_speed": Param(float, "m/s", gt=0.0, le=10.0,
+                                     doc="regularisation: mu v / sqrt(v^2 + eps^2)"),
+    },
+}
+
+
+def _checks() -> tuple:
+    def pitch_twice_tooth(c: Section):
+        if not math.isclose(c.chain.pitch, 2.0 * c.sprocket.tooth_pitch, rel_tol=1e-3):
+            return ("chain.pitch", f"chain pitch {c.chain.pitch} m must be twice the sprocket tooth pitch "
+                                   f"{c.sprocket.tooth_pitch} m (the paper's drive)")
+        return None
+
+    def pitch_circle(c: Section):
+        # Pins seat every second tooth space: the chain pitch is the chord over two tooth spaces.
+        chord = c.sprocket.pitch_diameter * math.sin(2.0 * math.pi / c.sprocket.teeth)
+        if not math.isclose(chord, c.chain.pitch, rel_tol=0.005):
+            return ("sprocket.pitch_diameter",
+                    f"chord over two tooth spaces {chord:.5f} m differs by more than 0.5 % from the chain "
+                    f"pitch {c.chain.pitch} m: pins would not seat")
+        return None
+
+    def grousers_on_shoe(c: Section):
+        half = c.chain.shoe_length / 2.0
+        if any(abs(x) > half for x in c.chain.grouser_x):
+            return ("chain.grouser_x", f"grouser tips must lie on the shoe plate (|x| <= {half} m)")
+        return None
+
+    def surfaces_ordered(c: Section):
+        ch = c.chain
+        if not (ch.grouser_y < ch.pin_y - ch.bushing_radius):
+            return ("chain.grouser_y", "grouser tips must lie below the bushing (outside the loop)")
+        if not (ch.rail_y > ch.pin_y):
+            return ("chain.rail_y", "the running surface must lie inside the loop, above the pin line")
+        return None
+
+    return (pitch_twice_tooth, pitch_circle, grousers_on_shoe, surfaces_ordered)
+
+
+def load_vehicle_config(path: str | Path) -> tuple[Section, str]:
+    """Load and validate ``vehicle.yaml``. Returns (config, sha256 of the file)."""
+    return load(path, VEHICLE_SCHEMA, _checks())

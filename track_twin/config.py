@@ -1,0 +1,284 @@
+"""Validated YAML configuration with a unit and a source for every value.
+
+Every parameter file of the project (``config/vehicle.yaml``, ``config/link_fe.yaml``, the suite
+parameter YAML) has the same shape: nested sections whose leaves are
+
+.. code-block:: yaml
+
+    teeth: {value: 21, unit: "-", source: seed}
+    chassis_mass: {value: 9000.0, unit: kg, source: "assumed: half of a 20 t excavator"}
+
+A schema (nested dicts of :class:`Param`) says which keys exist, their type, unit and physical
+range. :func:`load` checks a file against it and returns a read-only attribute tree
+(``cfg.sprocket.teeth``). Anything wrong raises :class:`ConfigError` whose message is one line
+naming the file, the dotted key and the reason. Nothing is silently defaulted or clipped: a key
+missing from the file is an error unless its schema entry says ``optional`` (and then its default
+is used and documented in the schema).
+
+Pure Python + PyYAML; the physics packages import this module, it imports nothing of theirs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+SOURCE_KINDS = ("seed", "assumed", "derived", "literature", "measured")
+"""Allowed first words of a ``source:``: ``seed`` (the paper), ``assumed: <reason>``,
+``derived: <from what>``, ``literature: <reference>``, ``measured: <how, where>``."""
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, unreadable or invalid. ``str(err)`` is one line:
+    ``<file>: <key>: <reason>``."""
+
+    def __init__(self, file: str | Path, key: str, reason: str):
+        self.file = str(file)
+        self.key = key
+        self.reason = reason
+        super().__init__(f"{self.file}: {key or '<top>'}: {reason}")
+
+
+@dataclass(frozen=True)
+class Param:
+    """Schema entry of one leaf value.
+
+    kind:  ``float``, ``int``, ``bool``, ``str`` or ``list`` (a list of floats).
+    unit:  the unit the file must state (``"-"`` for dimensionless).
+    gt, ge, lt, le: bounds (floats; for lists they apply to every element).
+    length: for lists, the required length (None: any length >= min_length).
+    choices: for str, the allowed values.
+    optional: the key may be absent; ``default`` is then used (with source "default").
+    doc: one line for humans.
+    """
+
+    kind: type = float
+    unit: str = "-"
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    length: int | None = None
+    min_length: int = 0
+    choices: tuple[str, ...] | None = None
+    optional: bool = False
+    default: Any = None
+    doc: str = ""
+
+
+Schema = Mapping[str, "Param | Schema"]
+
+
+class Section(Mapping[str, Any]):
+    """Read-only attribute tree of a loaded config section. ``sec.key`` gives the value;
+    ``sec.source_of("key")`` and ``sec.unit_of("key")`` give the provenance."""
+
+    __slots__ = ("_values", "_sources", "_units", "_path")
+
+    def __init__(self, path: str, values: dict[str, Any], sources: dict[str, str], units: dict[str, str]):
+        object.__setattr__(self, "_path", path)
+        object.__setattr__(self, "_values", values)
+        object.__setattr__(self, "_sources", sources)
+        object.__setattr__(self, "_units", units)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self._values[name]
+        except KeyError:
+            raise AttributeError(f"config section '{self._path or '<top>'}' has no key '{name}'") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("config sections are read-only")
+
+    def __getitem__(self, name: str) -> Any:
+        return self._values[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return f"Section({self._path or '<top>'}: {sorted(self._values)})"
+
+    def source_of(self, name: str) -> str:
+        return self._sources[name]
+
+    def unit_of(self, name: str) -> str:
+        return self._units[name]
+
+    def to_plain(self) -> dict[str, Any]:
+        """Values only, as nested plain dicts (for hashing, logging, messages)."""
+        return {k: (v.to_plain() if isinstance(v, Section) else v) for k, v in self._values.items()}
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that rejects a key given twice in one mapping (PyYAML keeps the last silently)."""
+
+
+def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key '{key}' given twice (lines {seen[key] + 1} and {key_node.start_mark.line + 1})",
+                key_node.start_mark)
+        seen[key] = key_node.start_mark.line
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+# YAML 1.1 (PyYAML) reads 5.0e6 and 1e-8 as strings; accept YAML 1.2 floats, as a reader expects.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def read_yaml(path: str | Path) -> tuple[dict[str, Any], str]:
+    """Read a YAML mapping; return it and the sha256 of the file's bytes. Raises ConfigError."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(p, "", "file not found") from None
+    except OSError as e:
+        raise ConfigError(p, "", f"cannot read: {e.strerror or e}") from None
+    try:
+        data = yaml.load(raw.decode("utf-8"), Loader=_UniqueKeyLoader)  # a SafeLoader subclass
+    except UnicodeDecodeError:
+        raise ConfigError(p, "", "not UTF-8 text") from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        what = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise ConfigError(p, "", f"broken YAML{where}: {what}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(p, "", f"top level must be a mapping of sections, got {type(data).__name__}")
+    return data, hashlib.sha256(raw).hexdigest()
+
+
+def _type_name(v: Any) -> str:
+    return "null" if v is None else type(v).__name__
+
+
+def _check_number(file: Path, key: str, p: Param, v: Any, what: str = "value") -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(file, key, f"{what} must be a number, got {_type_name(v)} {v!r}")
+    if not math.isfinite(v):
+        raise ConfigError(file, key, f"{what} must be finite, got {v}")
+    for bound, ok, rel in ((p.gt, lambda x, b: x > b, ">"), (p.ge, lambda x, b: x >= b, ">="),
+                           (p.lt, lambda x, b: x < b, "<"), (p.le, lambda x, b: x <= b, "<=")):
+        if bound is not None and not ok(v, bound):
+            raise ConfigError(file, key, f"{what} {v} out of range: must be {rel} {bound} {p.unit}")
+    return v
+
+
+def _check_leaf(file: Path, key: str, p: Param, entry: Any) -> tuple[Any, str, str]:
+    if not isinstance(entry, dict):
+        raise ConfigError(file, key, "must be a mapping {value: ..., unit: ..., source: ...}, "
+                                     f"got {_type_name(entry)} {entry!r}")
+    extra = set(entry) - {"value", "unit", "source", "note"}
+    if extra:
+        raise ConfigError(file, key, f"unknown field(s) {sorted(extra)}; allowed: value, unit, source, note")
+    for field in ("value", "unit", "source"):
+        if field not in entry:
+            raise ConfigError(file, key, f"missing '{field}'")
+    unit, source, v = entry["unit"], entry["source"], entry["value"]
+    if str(unit) != p.unit:
+        raise ConfigError(file, key, f"unit must be '{p.unit}', got '{unit}'")
+    if not isinstance(source, str) or not source.strip():
+        raise ConfigError(file, key, "source must be a non-empty string")
+    kind = source.split(":", 1)[0].split("(", 1)[0].strip().lower()
+    if kind not in SOURCE_KINDS:
+        raise ConfigError(file, key, f"source must start with one of {', '.join(SOURCE_KINDS)}; got '{source}'")
+    if kind != "seed" and ":" not in source:
+        raise ConfigError(file, key, f"source '{source}' needs a reason after a colon, e.g. '{kind}: why'")
+    if p.kind is float:
+        v = float(_check_number(file, key, p, v))
+    elif p.kind is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ConfigError(file, key, f"value must be an integer, got {_type_name(v)} {v!r}")
+        _check_number(file, key, p, v)
+    elif p.kind is bool:
+        if not isinstance(v, bool):
+            raise ConfigError(file, key, f"value must be true or false, got {_type_name(v)} {v!r}")
+    elif p.kind is str:
+        if not isinstance(v, str):
+            raise ConfigError(file, key, f"value must be a string, got {_type_name(v)} {v!r}")
+        if p.choices is not None and v not in p.choices:
+            raise ConfigError(file, key, f"value '{v}' not one of {list(p.choices)}")
+    elif p.kind is list:
+        if not isinstance(v, list):
+            raise ConfigError(file, key, f"value must be a list of numbers, got {_type_name(v)} {v!r}")
+        if p.length is not None and len(v) != p.length:
+            raise ConfigError(file, key, f"value must have {p.length} entries, got {len(v)}")
+        if len(v) < p.min_length:
+            raise ConfigError(file, key, f"value must have at least {p.min_length} entries, got {len(v)}")
+        v = tuple(float(_check_number(file, key, p, x, what=f"entry {i}")) for i, x in enumerate(v))
+    else:  # pragma: no cover - schema programming error
+        raise TypeError(f"unsupported Param kind {p.kind}")
+    return v, str(unit), source
+
+
+def _load_section(file: Path, path: str, schema: Schema, data: Any) -> Section:
+    if not isinstance(data, dict):
+        raise ConfigError(file, path, f"must be a section (mapping), got {_type_name(data)} {data!r}")
+    unknown = [k for k in data if k not in schema]
+    if unknown:
+        raise ConfigError(file, f"{path}.{unknown[0]}" if path else str(unknown[0]),
+                          f"unknown key (known here: {', '.join(schema)})")
+    values: dict[str, Any] = {}
+    sources: dict[str, str] = {}
+    units: dict[str, str] = {}
+    for name, sub in schema.items():
+        key = f"{path}.{name}" if path else name
+        if isinstance(sub, Param):
+            if name not in data:
+                if not sub.optional:
+                    raise ConfigError(file, key, "missing")
+                values[name], units[name], sources[name] = sub.default, sub.unit, "default"
+                continue
+            values[name], units[name], sources[name] = _check_leaf(file, key, sub, data[name])
+        else:
+            if name not in data:
+                raise ConfigError(file, key, "missing section")
+            values[name] = _load_section(file, key, sub, data[name])
+            sources[name] = units[name] = ""
+    return Section(path, values, sources, units)
+
+
+Check = Callable[[Section], "str | tuple[str, str] | None"]
+
+
+def load(path: str | Path, schema: Schema, checks: tuple[Check, ...] = ()) -> tuple[Section, str]:
+    """Load ``path`` against ``schema``; then run cross-field ``checks`` (each returns None when
+    fine, or ``(key, reason)``). Returns the config and the sha256 of the file (a cache key)."""
+    p = Path(path)
+    data, digest = read_yaml(p)
+    cfg = _load_section(p, "", schema, data)
+    for check in checks:
+        bad = check(cfg)
+        if bad:
+            key, reason = bad if isinstance(bad, tuple) else ("", bad)
+            raise ConfigError(p, key, reason)
+    return cfg, digest
+
+
+def schema_keys(schema: Schema, prefix: str = "") -> list[str]:
+    """Every dotted leaf key of a schema (for docs and fuzz tests)."""
+    out: list[str] = []
+    for name, sub in schema.items():
+        key = f"{prefix}.{name}" if prefix else name
+        out.extend([key] if isinstance(sub, Param) else schema_keys(sub, key))
+    return out
