@@ -29,6 +29,10 @@ setup(
     entry_points={
         "console_scripts": [
             "track-twin = track_twin.cli:main",
+            "track-sim-node = track_sim.node:main",
+            "track-stress-node = track_fe.node:main",
+            "track-record = track_twin.record:main",
+            "track-replay = track_twin.replay:main",
         ],
     },
 )

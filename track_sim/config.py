@@ -5,11 +5,19 @@ Frames (used everywhere in the project):
 * ground frame: x forward (direction of travel), y up, angles counter-clockwise;
 * chassis frame: origin at the chassis centre of mass, axes parallel to the ground frame at rest;
   wheel positions are given in it;
-* link frame: origin at the link's centre of mass, x along the pitch line from the link's rear pin
-  (joint with the previous link) to its front pin, y normal to it towards the wheels (inside the
-  track loop: up on the ground span), z across the track width. The pins lie at
-  ``(-pitch/2, pin_y)`` and ``(+pitch/2, pin_y)``. The FE model of the link (track_fe) uses the same
-  frame, so a contact point ``(px, py)`` of the simulation is a point of the FE mesh.
+* link frame: origin at the link's centre of mass; x along the pitch line from the link's rear
+  pin, which joins link n-1, to its front pin, which joins link n+1 (54 joins 13); y normal to it
+  towards the wheels (inside the track loop); z = x cross y, across the track width. The pins lie
+  at ``(-pitch/2, pin_y)`` and ``(+pitch/2, pin_y)``, the running surface (rollers, idler) at
+  ``y = rail_y > pin_y``, the grouser tips at ``y = grouser_y < 0``. On the ground span a link
+  lies with theta ~ 0 (x forward, y up) and link numbers increase forward; the chain moves
+  relative to the chassis in the link's -x direction (backwards on the ground span, forwards on
+  the upper span), so link 13 goes sprocket -> upper span -> idler -> ground -> sprocket. The FE
+  model of the link (track_fe) uses the same frame, so a contact point ``(px, py)`` of the
+  simulation is a point of the FE mesh.
+* chain joints: joint (n, n+1) acts at link n's front pin and link n+1's rear pin; its
+  JointForces entry has ``body_i = n, body_j = n+1`` (and ``54, 13``). Wheel joints have
+  ``body_i`` = the wheel (3-12), ``body_j = 2`` (chassis), at the wheel centre.
 
 Loading returns a :class:`track_twin.config.Section` tree; :func:`load_vehicle_config` also runs
 the cross-field checks (chain pitch twice the tooth pitch, pitch diameter consistent with the
