@@ -101,7 +101,7 @@ def test_unknown_section(tmp_path, vehicle_data):
     ("sprocket.teeth", "21", "integer"),
     ("chassis.mass", "heavy", "number"),
     ("chassis.mass", True, "number"),
-    ("chain.grouser_x", 0.1, "list"),
+    ("chain.grouser_x", 0.1, "must be a list"),
     ("chain.grouser_x", [0.0, 0.01], "3 entries"),
     ("chain.grouser_x", [0.0, "a", 0.02], "number"),
 ])

@@ -50,7 +50,7 @@ class ConfigError(ValueError):
 class Param:
     """Schema entry of one leaf value.
 
-    kind:  ``float``, ``int``, ``bool``, ``str`` or ``list`` (a list of floats).
+    kind:  ``float``, ``int``, ``bool``, ``str`` or ``list`` (of ``item``: float, int or str).
     unit:  the unit the file must state (``"-"`` for dimensionless).
     gt, ge, lt, le: bounds (floats; for lists they apply to every element).
     length: for lists, the required length (None: any length >= min_length).
@@ -70,6 +70,7 @@ class Param:
     choices: tuple[str, ...] | None = None
     optional: bool = False
     default: Any = None
+    item: type = float
     doc: str = ""
 
 
@@ -184,6 +185,21 @@ def _check_number(file: Path, key: str, p: Param, v: Any, what: str = "value") -
     return v
 
 
+def _check_item(file: Path, key: str, p: Param, x: Any, i: int) -> Any:
+    what = f"entry {i}"
+    if p.item is float:
+        return float(_check_number(file, key, p, x, what=what))
+    if p.item is int:
+        if isinstance(x, bool) or not isinstance(x, int):
+            raise ConfigError(file, key, f"{what} must be an integer, got {_type_name(x)} {x!r}")
+        return int(_check_number(file, key, p, x, what=what))
+    if not isinstance(x, str):
+        raise ConfigError(file, key, f"{what} must be a string, got {_type_name(x)} {x!r}")
+    if p.choices is not None and x not in p.choices:
+        raise ConfigError(file, key, f"{what} '{x}' not one of {list(p.choices)}")
+    return x
+
+
 def _check_leaf(file: Path, key: str, p: Param, entry: Any) -> tuple[Any, str, str]:
     if not isinstance(entry, dict):
         raise ConfigError(file, key, "must be a mapping {value: ..., unit: ..., source: ...}, "
@@ -220,15 +236,21 @@ def _check_leaf(file: Path, key: str, p: Param, entry: Any) -> tuple[Any, str, s
             raise ConfigError(file, key, f"value '{v}' not one of {list(p.choices)}")
     elif p.kind is list:
         if not isinstance(v, list):
-            raise ConfigError(file, key, f"value must be a list of numbers, got {_type_name(v)} {v!r}")
+            raise ConfigError(file, key, f"value must be a list, got {_type_name(v)} {v!r}")
         if p.length is not None and len(v) != p.length:
             raise ConfigError(file, key, f"value must have {p.length} entries, got {len(v)}")
         if len(v) < p.min_length:
             raise ConfigError(file, key, f"value must have at least {p.min_length} entries, got {len(v)}")
-        v = tuple(float(_check_number(file, key, p, x, what=f"entry {i}")) for i, x in enumerate(v))
+        v = tuple(_check_item(file, key, p, x, i) for i, x in enumerate(v))
     else:  # pragma: no cover - schema programming error
         raise TypeError(f"unsupported Param kind {p.kind}")
     return v, str(unit), source
+
+
+def check_value(file: str | Path, key: str, p: Param, value: Any) -> Any:
+    """Check one bare value (e.g. a ROS parameter override) against its schema entry."""
+    entry = {"value": value, "unit": p.unit, "source": "assumed: override"}
+    return _check_leaf(Path(file), key, p, entry)[0]
 
 
 def _load_section(file: Path, path: str, schema: Schema, data: Any) -> Section:

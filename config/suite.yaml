@@ -1,0 +1,29 @@
+# Parameters of the ROS 2 suite (track-twin up, the nodes, the recorder). Same {value, unit,
+# source} form as vehicle.yaml. Each node declares its section's keys as ROS parameters with
+# these defaults, so `--ros-args -p key:=value` overrides them (checked against the schema in
+# track_twin/params.py).
+
+sim_node:
+  vehicle_config: {value: vehicle.yaml, unit: "-", source: "assumed: the embedded default vehicle"}
+  publish_rate_hz: {value: 500.0, unit: Hz, source: "assumed: every 5th step at dt 4e-4 s; to be set by the live-path accuracy study (bench/)"}
+  real_time_factor: {value: 1.0, unit: "-", source: "assumed: a digital twin runs beside other ROS tools at wall-clock pace"}
+  duration: {value: 0.0, unit: s, source: "assumed: run until stopped"}
+  markers_rate_hz: {value: 10.0, unit: Hz, source: "assumed: enough for a viewer, cheap"}
+  joint_states: {value: true, unit: "-", source: "assumed: standard robot-state consumers expect it"}
+
+stress_node:
+  link_config: {value: link_fe.yaml, unit: "-", source: "assumed: the embedded default link"}
+  monitored_links: {value: all, unit: "-", source: "assumed: issue 5 asks for all 42 links by default"}
+  quasi_static: {value: false, unit: "-", source: "assumed: the static analysis is a comparison, off live"}
+
+recorder:
+  topics: {value: all, unit: "-", source: "assumed: record everything the suite publishes"}
+
+launcher:
+  discovery_timeout: {value: 30.0, unit: s, source: "assumed: DDS discovery took 0.1-2 s here; 15x margin for loaded CI"}
+  shutdown_timeout: {value: 10.0, unit: s, source: "assumed: a node finalises within seconds"}
+  restart: {value: never, unit: "-", source: "assumed: a crash should be seen, not hidden"}
+  max_restarts: {value: 3, unit: "-", source: "assumed: bounded restarts with --restart on-failure"}
+
+diagnostics:
+  period: {value: 1.0, unit: s, source: "assumed: the usual 1 Hz of diagnostic_updater"}

@@ -1,0 +1,107 @@
+"""Schema of the suite parameter YAML (``config/suite.yaml``): one section per node or tool.
+
+Each node declares its section's keys as ROS parameters with the file's values as defaults, so
+the usual ROS overrides work on top (``track-sim-node --ros-args -p real_time_factor:=0``); an
+override is checked against the same schema (:func:`check_override`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from track_twin.config import ConfigError, Param, Section, check_value, load
+from track_twin.paths import config_dir
+
+FIRST_LINK, LAST_LINK = 13, 54
+
+SUITE_SCHEMA = {
+    "sim_node": {
+        "vehicle_config": Param(str, "-", doc="vehicle YAML, absolute or relative to the config folder"),
+        "publish_rate_hz": Param(float, "Hz", gt=0.0, le=10000.0,
+                                 doc="state topics rate; 1/rate must be a whole number of integration steps"),
+        "real_time_factor": Param(float, "-", ge=0.0, le=100.0,
+                                  doc="1 = paced to the wall clock, 0 = as fast as possible"),
+        "duration": Param(float, "s", ge=0.0, le=1.0e6, doc="simulated time after settling; 0 = until stopped"),
+        "markers_rate_hz": Param(float, "Hz", ge=0.0, le=100.0, doc="/track/markers throttle; 0 = off"),
+        "joint_states": Param(bool, "-", doc="publish /joint_states"),
+    },
+    "stress_node": {
+        "link_config": Param(str, "-", doc="link FE YAML, absolute or relative to the config folder"),
+        "monitored_links": Param(str, "-", doc="'all' or a list like '13,20-25' (link numbers 13-54)"),
+        "quasi_static": Param(bool, "-", doc="also publish the static-analysis stresses (quasi_static: true)"),
+    },
+    "recorder": {
+        "topics": Param(str, "-", doc="'all' suite topics or a comma-separated list"),
+    },
+    "launcher": {
+        "discovery_timeout": Param(float, "s", gt=0.0, le=600.0, doc="wait for every node to match"),
+        "shutdown_timeout": Param(float, "s", gt=0.0, le=600.0, doc="SIGINT, then SIGTERM/SIGKILL after this"),
+        "restart": Param(str, "-", choices=("never", "on-failure"), doc="restart a node that died"),
+        "max_restarts": Param(int, "-", ge=0, le=100),
+    },
+    "diagnostics": {
+        "period": Param(float, "s", gt=0.0, le=60.0, doc="/diagnostics publishing period"),
+    },
+}
+
+
+def parse_link_list(spec: str) -> tuple[int, ...]:
+    """'all' -> 13..54; '13,20-25' -> (13, 20, 21, ..., 25). Raises ValueError on bad input."""
+    s = spec.strip().lower()
+    if s == "all":
+        return tuple(range(FIRST_LINK, LAST_LINK + 1))
+    out: list[int] = []
+    for part in s.split(","):
+        part = part.strip()
+        if not part:
+            raise ValueError(f"empty entry in '{spec}'")
+        lo, _, hi = part.partition("-")
+        try:
+            a, b = int(lo), int(hi or lo)
+        except ValueError:
+            raise ValueError(f"'{part}' is not a link number or range") from None
+        if not (FIRST_LINK <= a <= b <= LAST_LINK):
+            raise ValueError(f"'{part}' outside the links {FIRST_LINK}-{LAST_LINK}")
+        out.extend(range(a, b + 1))
+    if len(set(out)) != len(out):
+        raise ValueError(f"a link is listed twice in '{spec}'")
+    return tuple(out)
+
+
+def _check_links(c: Section):
+    try:
+        parse_link_list(c.stress_node.monitored_links)
+    except ValueError as e:
+        return ("stress_node.monitored_links", str(e))
+    return None
+
+
+def _check_topics(c: Section):
+    from track_twin.topics import BY_NAME
+
+    spec = c.recorder.topics.strip()
+    if spec != "all":
+        bad = [t for t in (x.strip() for x in spec.split(",")) if t not in BY_NAME]
+        if bad:
+            return ("recorder.topics", f"'{bad[0]}' is not a suite topic")
+    return None
+
+
+def load_suite_params(path: str | Path | None = None) -> tuple[Section, str]:
+    """Load and validate the suite parameter YAML (default: config/suite.yaml)."""
+    return load(path or config_dir() / "suite.yaml", SUITE_SCHEMA, (_check_links, _check_topics))
+
+
+def resolve_config_path(name: str) -> Path:
+    """A config file named in the suite YAML: absolute, or relative to the config folder."""
+    p = Path(name)
+    return p if p.is_absolute() else config_dir() / p
+
+
+def check_override(section: str, key: str, value, source: str = "ROS parameter override"):
+    """Validate one overridden value against the schema; returns the checked value."""
+    return check_value(source, f"{section}.{key}", SUITE_SCHEMA[section][key], value)
+
+
+__all__ = ["SUITE_SCHEMA", "load_suite_params", "parse_link_list", "resolve_config_path", "check_override",
+           "ConfigError"]
