@@ -40,6 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
         s = sub.add_parser(name, help=help_)
         s.add_argument("--vehicle", default=str(default_config("vehicle.yaml")), help="vehicle YAML")
         s.set_defaults(func=fn)
+    from track_twin.launch import add_up_command
+
+    add_up_command(sub)
     return p
 
 

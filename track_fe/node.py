@@ -1,0 +1,174 @@
+"""``track-stress-node``: link stresses from the simulation's state topics, live.
+
+A thin shell over :class:`track_fe.StressEstimator` (the same object the offline ``track-twin
+simulate`` path uses, so a replay gives the live stresses):
+
+1. subscribes to ``/track/body_states``, ``/track/contacts``, ``/track/joint_forces`` and pairs the
+   three messages of one ``step`` exactly (:class:`track_twin.sync.StepSync`);
+2. checks them (:func:`track_twin.validate.check_columns`): NaN/inf, ragged arrays, unknown ids
+   are counted, reported on /diagnostics naming the fault, and the message is dropped;
+3. advances the modal filter bank of every monitored link and publishes ``/track/link_stress``
+   with the same ``step`` and stamp (and, if ``quasi_static``, a second message with the static
+   analysis, ``quasi_static: true``).
+
+Lost samples: the step jump between two consecutive instants (in samples of
+``1/publish_rate_hz``) is measured; a gap of k samples is reported (count on /diagnostics) and the
+filters advance across it as one interval of (k+1) sample periods with the forcing taken linear
+between the two known instants (exact for that forcing, so the state stays finite and valid).
+Late start: the filters start from rest at the first instant received; the first
+``estimator.warmup_steps`` samples carry ``warmup: true``. Out-of-order and duplicate steps are
+dropped and counted; a burst (arrival rate above 3x the nominal rate) is reported.
+"""
+
+from __future__ import annotations
+
+import collections
+import time
+
+import numpy as np
+
+from track_twin.diagnostics import OK, WARN, DiagnosticsPublisher, HealthStatus
+from track_twin.nodeutil import declare_section, run_node
+from track_twin.topics import STATE_TOPICS, message_class, qos_profile, topic
+
+NAME = "track_stress_node"
+
+
+class StressNode:
+    def __init__(self, node, suite_cfg):
+        from track_fe import LinkModel, StressEstimator
+        from track_sim.config import load_vehicle_config
+        from track_twin.params import parse_link_list, resolve_config_path
+        from track_twin.sync import StepSync
+
+        self.node = node
+        p = declare_section(node, suite_cfg, "stress_node")
+        self.p = p
+        self.rate = float(suite_cfg.sim_node.publish_rate_hz)
+        self.nominal_rate = self.rate * float(suite_cfg.sim_node.real_time_factor)
+        vcfg, _ = load_vehicle_config(resolve_config_path(suite_cfg.sim_node.vehicle_config))
+        self.links = parse_link_list(p["monitored_links"])
+        link = LinkModel.from_yaml(resolve_config_path(p["link_config"]))
+        self.est = StressEstimator(link, links=self.links, dt=1.0 / self.rate, gravity=vcfg.simulation.gravity)
+        self.sync = StepSync(STATE_TOPICS, max_pending=2 * topic(STATE_TOPICS[0]).depth)
+        self.health = HealthStatus(NAME)
+        self.health.set("input", OK, "waiting for state topics")
+        self.diag = DiagnosticsPublisher(node, self.health, suite_cfg.diagnostics.period)
+        ls = topic("/track/link_stress")
+        self.pub = node.create_publisher(message_class(ls.type_name), ls.name, qos_profile(ls))
+        self.subs = []
+        for name in STATE_TOPICS:
+            t = topic(name)
+            self.subs.append(node.create_subscription(message_class(t.type_name), name,
+                                                      self._callback(name), qos_profile(t)))
+        self.last_t: float | None = None
+        self.samples = 0
+        self.since_start = 0
+        self.gaps = 0
+        self.latency = collections.deque(maxlen=2000)
+        self.arrivals = collections.deque(maxlen=10000)
+        self._sync_seen: dict[str, int] = {}
+        node.create_timer(min(0.2, suite_cfg.diagnostics.period), self._report)
+
+    def _callback(self, name: str):
+        def cb(msg):
+            self._on_message(name, msg)
+        return cb
+
+    def _on_message(self, name: str, msg) -> None:
+        from track_twin.convert import time_ns, to_columns
+        from track_twin.validate import check_columns
+
+        recv = time.perf_counter()
+        self.arrivals.append(recv)
+        cols = to_columns(msg)
+        bad = check_columns(name, cols)
+        if bad:
+            self.health.fault(bad[0], "input", f"dropped: {bad[1]}")
+            return
+        for step, msgs in self.sync.add(name, msg.step, (cols, time_ns(msg.header.stamp), recv)):
+            self._process(step, msgs)
+
+    def _process(self, step: int, msgs: dict) -> None:
+        from track_twin.streams import link_stress_msg
+
+        (bodies, t_ns, _), (contacts, _, _), (joints, _, _) = (msgs[t] for t in STATE_TOPICS)
+        t = t_ns * 1e-9
+        intervals = 1
+        if self.last_t is not None:
+            intervals = int(round((t - self.last_t) * self.rate))
+            if intervals < 1:  # a time jump backwards with increasing step: treat as a restart
+                self.health.fault("time_jump", "input", f"sim time went back at step {step}; filters restarted")
+                self.est.reset()
+                self.since_start, intervals = 0, 1
+            elif intervals > 1:
+                self.gaps += intervals - 1
+                self.health.fault("gap", "input", f"{intervals - 1} sample(s) lost before step {step}; "
+                                  "filters advanced across the gap with linear forcing", lost_total=self.gaps)
+        self.last_t = t
+        cols = self.est.update(bodies, contacts, joints, step, intervals=intervals)
+        warm = self.since_start < self.est.warmup_steps
+        self.pub.publish(link_stress_msg(cols, step, t, quasi_static=False, warmup=warm))
+        if self.p["quasi_static"]:
+            self.pub.publish(link_stress_msg(self.est.static(bodies, contacts, joints), step, t, quasi_static=True))
+        self.samples += 1
+        self.since_start += 1
+        first_recv = min(m[2] for m in msgs.values())
+        self.latency.append(time.perf_counter() - first_recv)
+
+    def _report(self) -> None:
+        self.health.set("publisher", OK, "/track/link_stress", matched_subscribers=self.pub.get_subscription_count())
+        now = time.perf_counter()
+        rate = sum(1 for a in self.arrivals if a > now - 1.0) / len(STATE_TOPICS)
+        lat = np.array(self.latency) * 1e3 if self.latency else np.zeros(1)
+        values = dict(samples=self.samples, lost_samples=self.gaps, pending=self.sync.pending,
+                      latency_p50_ms=f"{np.percentile(lat, 50):.3f}", latency_p99_ms=f"{np.percentile(lat, 99):.3f}",
+                      input_rate_hz=f"{rate:.1f}", **{f"sync_{k}": v for k, v in self.sync.counts.items()})
+        for kind in ("duplicate", "late", "incomplete", "overflow"):
+            new = self.sync.counts[kind] - self._sync_seen.get(kind, 0)
+            if new > 0:
+                self._sync_seen[kind] = self.sync.counts[kind]
+                what = {"duplicate": "duplicate step(s) dropped", "late": "out-of-order step(s) dropped",
+                        "incomplete": "step(s) with a missing topic dropped",
+                        "overflow": "pending steps overflowed"}[kind]
+                self.health.fault(kind, "sync", f"{new} {what}", level=WARN, count=self.sync.counts[kind])
+        if self.nominal_rate > 0 and rate > 3.0 * self.nominal_rate:
+            self.health.fault("burst", "rate", f"burst: {rate:.0f} instants/s against nominal "
+                              f"{self.nominal_rate:.0f}/s", level=WARN)
+        elif self.samples:
+            self.health.set("rate", OK, "nominal", input_rate_hz=f"{rate:.1f}")
+        if self.samples:
+            self.health.set("output", OK, "publishing", **values)
+
+
+def _make(ros_args, own) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from track_twin.params import load_suite_params
+
+    suite_cfg, _ = load_suite_params(own.params)
+    rclpy.init(args=["track-stress-node", *ros_args])
+    from rclpy.parameter import Parameter
+
+    node = rclpy.create_node(NAME, parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+    StressNode(node, suite_cfg)
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    try:
+        ex.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+    return 0
+
+
+def main(argv=None) -> int:
+    return run_node(_make, argv, __doc__.splitlines()[0], "track-stress-node")
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

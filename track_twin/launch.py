@@ -1,0 +1,333 @@
+"""``track-twin up``: the suite's launcher (ROS ``launch`` is not available from PyPI).
+
+Starts the recorder, the stress node and the simulation node as separate processes with the
+suite parameter YAML, in that order, and waits for discovery before the simulation publishes its
+first sample:
+
+1. recorder (if ``--record``) and stress node start;
+2. the launcher (itself a small rclpy node) waits until the stress node's ``/track/link_stress``
+   publisher has matched the recorder (the stress node reports its matched count on /diagnostics)
+   and both subscribe to the state topics;
+3. the simulation node starts with ``--wait-subscribers N`` and publishes nothing until N
+   subscriptions matched each state topic.
+
+Stopping (``--duration`` reached, Ctrl-C, SIGTERM, or a node failure) goes the other way: the
+simulation stops first, the launcher waits until the stress node has answered the last published
+step (drain), then SIGINTs the stress node and finally the recorder, which finalises the bag. A
+child that does not exit within ``launcher.shutdown_timeout`` gets SIGTERM, then SIGKILL. Children
+run in their own sessions (a terminal's Ctrl-C reaches only the launcher, which keeps the order)
+and die with the launcher if it is killed (PR_SET_PDEATHSIG).
+
+Exit codes: 0 clean run; 2 configuration error; 3 the simulation diverged; 4 discovery timeout;
+5 a node failed and was not (or no longer) restarted; 6 the run completed after restarting a
+failed node (``--restart on-failure``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from track_twin.nodeutil import EXIT_CONFIG, EXIT_DISCOVERY, EXIT_DIVERGED, EXIT_OK
+
+EXIT_NODE_FAILED, EXIT_RESTARTED = 5, 6
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def step_of_cdr(data: bytes) -> int:
+    """The ``step`` field of a raw CDR message that starts with std_msgs/Header then uint64 step
+    (every track_msgs message). Cheap: no deserialisation."""
+    (slen,) = struct.unpack_from("<I", data, 12)  # 4 encapsulation + 8 stamp
+    pos = 16 + slen
+    pos += (-(pos - 4)) % 8  # align to 8 relative to the payload start
+    return struct.unpack_from("<Q", data, pos)[0]
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list[str]
+    proc: subprocess.Popen | None = None
+    restarts: int = 0
+    expected_exit: bool = False
+    lines: list[str] = field(default_factory=list)
+
+    def start(self, quiet: bool) -> None:
+        self.expected_exit = False
+        self.proc = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     bufsize=1, start_new_session=True, preexec_fn=_die_with_parent)
+        threading.Thread(target=self._pump, args=(self.proc, quiet), daemon=True).start()
+
+    def _pump(self, proc: subprocess.Popen, quiet: bool) -> None:
+        for line in proc.stdout:
+            line = line.rstrip("\n")
+            self.lines.append(line)
+            del self.lines[:-200]
+            if not quiet:
+                print(f"[{self.name}] {line}", flush=True)
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def stop(self, timeout: float) -> int | None:
+        """SIGINT, then SIGTERM, then SIGKILL; returns the exit code."""
+        if self.proc is None:
+            return None
+        self.expected_exit = True
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, timeout / 2), (signal.SIGKILL, 5.0)):
+            if self.proc.poll() is not None:
+                break
+            try:
+                self.proc.send_signal(sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                print(f"[launcher] {self.name} did not stop on {sig.name}", flush=True)
+        return self.proc.wait()
+
+
+def describe_exit(code: int | None) -> str:
+    if code is None:
+        return "not started"
+    if code < 0:
+        return f"killed by {signal.Signals(-code).name}"
+    return {0: "exited cleanly", 2: "config error", 3: "simulation diverged",
+            4: "discovery timeout"}.get(code, f"exit code {code}")
+
+
+class Launcher:
+    """Runs the suite; :meth:`run` returns the launcher's exit code."""
+
+    def __init__(self, params: Path, duration: float | None, record: Path | None, restart: str | None = None,
+                 quiet: bool = False, real_time_factor: float | None = None, extra_sim_args: list[str] | None = None):
+        from track_twin.params import load_suite_params
+
+        self.params = Path(params)
+        self.cfg, _ = load_suite_params(self.params)  # fail early with one line on a bad file
+        self.duration = duration
+        self.record = Path(record) if record else None
+        self.restart = restart or self.cfg.launcher.restart
+        self.quiet = quiet
+        py = sys.executable
+        base = ["--params", str(self.params)]
+        ros = ["--ros-args"]
+        if duration is not None:
+            ros += ["-p", f"duration:={float(duration)}"]
+        if real_time_factor is not None:
+            ros += ["-p", f"real_time_factor:={float(real_time_factor)}"]
+        n_subs = 1 + (1 if self.record else 0)
+        self.children: dict[str, Child] = {}
+        if self.record:
+            self.children["record"] = Child("record", [py, "-m", "track_twin.record", "-o", str(self.record),
+                                                       "--topics", self.cfg.recorder.topics])
+        self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base])
+        self.children["sim"] = Child("sim", [py, "-m", "track_sim.node", *base, "--wait-subscribers", str(n_subs),
+                                             "--wait-timeout", str(self.cfg.launcher.discovery_timeout),
+                                             *(extra_sim_args or []), *ros])
+        self.last_state_step = -1
+        self.last_stress_step = -1
+        self.last_stress_wall = 0.0
+        self.stress_matched = 0
+        self.sim_status = ""
+        self._stop = threading.Event()
+
+    # ---- the launcher's own small node ----------------------------------------------------------
+    def _start_node(self):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from track_twin.topics import message_class, qos_profile, topic
+
+        self._ctx = rclpy.Context()
+        rclpy.init(context=self._ctx, args=["track-twin-up"])
+        self.node = rclpy.create_node("track_twin_launcher", context=self._ctx, start_parameter_services=False)
+        for name, attr in (("/track/body_states", "last_state_step"), ("/track/link_stress", "last_stress_step")):
+            t = topic(name)
+            self.node.create_subscription(message_class(t.type_name), name, self._step_cb(attr), qos_profile(t),
+                                          raw=True)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos_profile("/diagnostics"))
+        from rclpy.executors import SingleThreadedExecutor
+
+        self._ex = SingleThreadedExecutor(context=self._ctx)
+        self._ex.add_node(self.node)
+
+    def _step_cb(self, attr: str):
+        def cb(data: bytes) -> None:
+            setattr(self, attr, step_of_cdr(data))
+            if attr == "last_stress_step":
+                self.last_stress_wall = time.monotonic()
+        return cb
+
+    def _on_diag(self, msg) -> None:
+        for st in msg.status:
+            vals = {kv.key: kv.value for kv in st.values}
+            if st.name.startswith("track_stress_node: publisher"):
+                self.stress_matched = int(vals.get("matched_subscribers", "0"))
+            elif st.name.startswith("track_sim_node: pace") or st.name.startswith("track_sim_node: simulation"):
+                self.sim_status = f"{st.message} " + " ".join(f"{k}={vals[k]}" for k in
+                                                              ("sim_time", "achieved_rtf") if k in vals)
+
+    def _spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self._ex.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+    def _wait(self, what: str, pred, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while not pred():
+            if self._stop.is_set():
+                return False
+            dead = [c for c in self.children.values() if c.proc is not None and not c.alive()]
+            if dead:
+                return False
+            if time.monotonic() > deadline:
+                print(f"[launcher] timeout after {timeout:g} s waiting for {what}", flush=True)
+                return False
+            self._ex.spin_once(timeout_sec=0.05)
+        return True
+
+    def _subscribers(self, topic_name: str, node_name: str) -> int:
+        return sum(1 for i in self.node.get_subscriptions_info_by_topic(topic_name) if i.node_name == node_name)
+
+    # ---- run --------------------------------------------------------------------------------------
+    def run(self) -> int:
+        def on_signal(signum, frame):
+            self._stop.set()
+
+        old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        self._start_node()
+        code = EXIT_OK
+        try:
+            code = self._run()
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+            self.node.destroy_node()
+            self._ctx.try_shutdown()
+        return code
+
+    def _log(self, text: str) -> None:
+        print(f"[launcher] {text}", flush=True)
+
+    def _run(self) -> int:
+        timeout = self.cfg.launcher.discovery_timeout
+        rec = self.children.get("record")
+        stress, sim = self.children["stress"], self.children["sim"]
+        if rec:
+            rec.start(self.quiet)
+        stress.start(self.quiet)
+        need = 1 if rec else 0
+        ok = self._wait("the stress node and recorder to subscribe and match", lambda: (
+            self._subscribers("/track/body_states", "track_stress_node") >= 1
+            and (rec is None or self.node.count_subscribers("/track/link_stress") >= 2)
+            and self.stress_matched >= need), timeout)
+        if not ok:
+            return self._shutdown(self._failure_code(EXIT_DISCOVERY))
+        self._log("stress node" + (" and recorder" if rec else "") + " ready; starting the simulation")
+        sim.start(self.quiet)
+        last_print = time.monotonic()
+        while True:
+            self._ex.spin_once(timeout_sec=0.05)
+            if self._stop.is_set():
+                self._log("stop requested")
+                return self._shutdown(EXIT_OK)
+            if not sim.alive():
+                code = sim.proc.returncode
+                self._log(f"simulation {describe_exit(code)}")
+                if code == 0:
+                    return self._shutdown(EXIT_RESTARTED if self._restarted() else EXIT_OK)
+                return self._shutdown({3: EXIT_DIVERGED, 4: EXIT_DISCOVERY, 2: EXIT_CONFIG}.get(code,
+                                                                                            EXIT_NODE_FAILED))
+            for c in (stress, rec):
+                if c is not None and not c.alive():
+                    self._log(f"{c.name} node {describe_exit(c.proc.returncode)}")
+                    if self.restart == "on-failure" and c.restarts < self.cfg.launcher.max_restarts:
+                        c.restarts += 1
+                        self._log(f"restarting {c.name} ({c.restarts}/{self.cfg.launcher.max_restarts})")
+                        c.start(self.quiet)
+                    else:
+                        return self._shutdown(EXIT_NODE_FAILED)
+            if not self.quiet and time.monotonic() - last_print > 5.0:
+                self._log(f"sim: {self.sim_status}  last step {self.last_state_step}, "
+                          f"stress answered {self.last_stress_step}")
+                last_print = time.monotonic()
+
+    def _restarted(self) -> bool:
+        return any(c.restarts for c in self.children.values())
+
+    def _failure_code(self, default: int) -> int:
+        for c in self.children.values():
+            if c.proc is not None and not c.alive() and c.proc.returncode == 2:
+                return EXIT_CONFIG
+        return default
+
+    def _shutdown(self, code: int) -> int:
+        t = self.cfg.launcher.shutdown_timeout
+        sim, stress, rec = self.children["sim"], self.children["stress"], self.children.get("record")
+        if sim.alive():
+            sim.stop(t)
+        if stress.alive() and self.last_state_step >= 0:
+            # drain: the stress node answers every published step before it is stopped
+            self._wait("the stress node to answer the last step",
+                       lambda: self.last_stress_step >= self.last_state_step or not stress.alive(), t)
+        if stress.alive():
+            stress.stop(t)
+        if rec is not None and rec.alive():
+            self._spin_for(0.3)
+            rc = rec.stop(t)
+            if rc != 0:
+                self._log(f"recorder {describe_exit(rc)}")
+                code = code or EXIT_NODE_FAILED
+        for c in self.children.values():
+            if c.proc is not None and c.proc.returncode not in (0, None) and not c.expected_exit and code == 0:
+                code = EXIT_NODE_FAILED
+        if self.record:
+            self._log(f"bag: {self.record}")
+        return code
+
+
+def add_up_command(sub) -> None:
+    from track_twin.paths import default_config
+
+    p = sub.add_parser("up", help="run the live suite (sim, stress, recorder) over DDS")
+    p.add_argument("--duration", type=float, default=None, help="simulated seconds after settling (default: "
+                   "sim_node.duration of the params file; 0 = until Ctrl-C)")
+    p.add_argument("--record", type=Path, default=None, help="record every topic into this bag directory")
+    p.add_argument("--params", type=Path, default=default_config("suite.yaml"), help="suite parameter YAML")
+    p.add_argument("--restart", choices=("never", "on-failure"), default=None, help="restart a failed node")
+    p.add_argument("--real-time-factor", type=float, default=None, help="override sim_node.real_time_factor")
+    p.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
+    p.set_defaults(func=_cmd_up)
+
+
+def _cmd_up(args) -> int:
+    launcher = Launcher(args.params, args.duration, args.record, args.restart, args.quiet, args.real_time_factor)
+    code = launcher.run()
+    if code not in (EXIT_OK, EXIT_RESTARTED):
+        print(f"track-twin up: {describe_launcher_exit(code)}", file=sys.stderr)
+    return code
+
+
+def describe_launcher_exit(code: int) -> str:
+    return {0: "clean run", 2: "configuration error", 3: "the simulation diverged", 4: "discovery timeout",
+            5: "a node failed", 6: "completed after restarting a failed node"}.get(code, f"exit {code}")
+
+
+if os.name != "posix":  # pragma: no cover
+    raise ImportError("track_twin.launch needs a POSIX system")

@@ -1,0 +1,55 @@
+"""What the suite publishes at each sample, as (topic, message) pairs.
+
+The live simulation node publishes these over DDS; the batch ``track-twin simulate`` path encodes
+the very same messages into the bag. One builder for both is what makes the two bags have the same
+topics, types, counts and stamps.
+"""
+
+from __future__ import annotations
+
+from track_twin.config import Section
+from track_twin.convert import stamp_of, to_msg
+
+
+class StateStream:
+    """Messages of the simulation at one published sample: /clock, the three state topics,
+    /joint_states (optional) and /track/markers (throttled to ``markers_rate_hz``)."""
+
+    def __init__(self, vehicle_cfg: Section, markers_rate_hz: float = 10.0, joint_states: bool = True):
+        from rosgraph_msgs.msg import Clock
+        from track_msgs.msg import BodyStates, ContactForces, JointForces
+
+        self._types = (BodyStates, ContactForces, JointForces, Clock)
+        self.vcfg = vehicle_cfg
+        self.marker_period = 1.0 / markers_rate_hz if markers_rate_hz > 0 else None
+        self.joint_states = joint_states
+        self._next_marker_t: float | None = None
+
+    def reset_throttle(self) -> None:
+        self._next_marker_t = None
+
+    def messages(self, t: float, step: int, bodies: dict, contacts: dict, joints: dict) -> list[tuple[str, object]]:
+        from track_twin.robot_state import joint_state_msg, marker_array_msg
+
+        BodyStates, ContactForces, JointForces, Clock = self._types
+        stamp = stamp_of(t)
+        out: list[tuple[str, object]] = [
+            ("/clock", Clock(clock=stamp)),
+            ("/track/body_states", to_msg(BodyStates, bodies, step, t)),
+            ("/track/contacts", to_msg(ContactForces, contacts, step, t)),
+            ("/track/joint_forces", to_msg(JointForces, joints, step, t)),
+        ]
+        if self.joint_states:
+            out.append(("/joint_states", joint_state_msg(bodies, stamp)))
+        if self.marker_period is not None and (self._next_marker_t is None or t >= self._next_marker_t - 1e-9):
+            out.append(("/track/markers", marker_array_msg(self.vcfg, bodies, contacts, stamp)))
+            base = t if self._next_marker_t is None else self._next_marker_t
+            self._next_marker_t = base + self.marker_period
+        return out
+
+
+def link_stress_msg(cols: dict, step: int, t: float, quasi_static: bool = False, warmup: bool = False):
+    """A LinkStress message from the estimator's columns."""
+    from track_msgs.msg import LinkStress
+
+    return to_msg(LinkStress, cols, step, t, frame_id="link", quasi_static=bool(quasi_static), warmup=bool(warmup))
