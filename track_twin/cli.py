@@ -13,17 +13,46 @@ from track_twin.config import ConfigError
 from track_twin.paths import default_config
 
 
-def _cmd_check_config(args: argparse.Namespace) -> int:
-    """Validate the configuration files and print every parameter with its unit and source."""
-    from track_sim.config import load_vehicle_config
+def _print_section(path, cfg, digest) -> None:
+    print(f"{path}: valid (sha256 {digest[:12]})")
 
-    cfg, digest = load_vehicle_config(args.vehicle)
-    print(f"{args.vehicle}: valid (sha256 {digest[:12]})")
-    for section in cfg:
-        sec = cfg[section]
+    def walk(sec, prefix):
         for key in sec:
             v = sec[key]
-            print(f"  {section + '.' + key:32s} {v!s:>28} {sec.unit_of(key):10s} {sec.source_of(key)}")
+            if hasattr(v, "source_of"):
+                walk(v, f"{prefix}{key}.")
+            else:
+                print(f"  {prefix + key:34s} {v!s:>28} {sec.unit_of(key):10s} {sec.source_of(key)}")
+
+    walk(cfg, "")
+
+
+CONFIG_KINDS = {
+    "vehicle": ("vehicle.yaml", "track_sim.config", "load_vehicle_config"),
+    "suite": ("suite.yaml", "track_twin.params", "load_suite_params"),
+    "link": ("link_fe.yaml", "track_fe.config", "load_link_config"),
+}
+
+
+def load_config_kind(kind: str, path):
+    """Load a config file of one kind ('vehicle', 'suite', 'link'); ConfigError on bad input."""
+    import importlib
+
+    _, module, fn = CONFIG_KINDS[kind]
+    return getattr(importlib.import_module(module), fn)(path)
+
+
+def _cmd_check_config(args: argparse.Namespace) -> int:
+    """Validate configuration files and print every parameter with its unit and source."""
+    for kind in CONFIG_KINDS:
+        path = getattr(args, kind)
+        if path is None:
+            continue
+        cfg, digest = load_config_kind(kind, path)
+        if not args.brief:
+            _print_section(path, cfg, digest)
+        else:
+            print(f"{path}: valid")
     return 0
 
 
@@ -35,11 +64,13 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="track-twin", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
-    for name, fn, help_ in (("check-config", _cmd_check_config, "validate config files, print parameters"),
-                            ("demo", _cmd_demo, "the main job on the default config")):
-        s = sub.add_parser(name, help=help_)
-        s.add_argument("--vehicle", default=str(default_config("vehicle.yaml")), help="vehicle YAML")
-        s.set_defaults(func=fn)
+    s = sub.add_parser("check-config", help="validate config files, print parameters with units and sources")
+    for kind, (fname, _, _) in CONFIG_KINDS.items():
+        s.add_argument(f"--{kind}", default=None, help=f"{kind} YAML (e.g. config/{fname})")
+    s.add_argument("--brief", action="store_true", help="only say valid / invalid")
+    s.set_defaults(func=_cmd_check_config)
+    s = sub.add_parser("demo", help="the main job on the default config")
+    s.set_defaults(func=_cmd_demo, vehicle=str(default_config("vehicle.yaml")), suite=None, link=None, brief=False)
     from track_twin.launch import add_up_command
 
     add_up_command(sub)
