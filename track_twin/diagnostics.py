@@ -3,7 +3,8 @@
 :class:`HealthStatus` is pure Python: named statuses with a level (OK, WARN, ERROR, STALE), a
 message and key/value details, plus fault counters. :class:`DiagnosticsPublisher` publishes it as a
 ``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics`` every ``period`` seconds and at once when a
-status turns to ERROR, so a fault is never only in a log.
+status turns to ERROR, so a fault is never only in a log. Its timers run on the steady wall clock,
+also in nodes with ``use_sim_time``. The header stamp is the node's ROS time (sim time there).
 """
 
 from __future__ import annotations
@@ -76,8 +77,13 @@ class DiagnosticsPublisher:
         self.node = node
         self.health = health
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", qos_profile("/diagnostics"))
-        self._timer = node.create_timer(period, self.publish)
-        self._urgent_timer = node.create_timer(0.05, self._publish_if_urgent)
+        from rclpy.clock import Clock, ClockType
+
+        # wall-clock (steady) timers even under use_sim_time: a paused or stalled twin must still
+        # report its health
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = node.create_timer(period, self.publish, clock=steady)
+        self._urgent_timer = node.create_timer(0.05, self._publish_if_urgent, clock=steady)
 
     def _publish_if_urgent(self) -> None:
         if self.health.urgent:
