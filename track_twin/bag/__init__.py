@@ -1,0 +1,43 @@
+"""The bag layer: the one place that knows the rosbag2-MCAP layout.
+
+Module map::
+
+    errors    named exceptions (BagError and subclasses), one-line messages
+    schema    ros2msg schema texts and RIHS01 hashes of installed message types
+    qos       QoS profiles as rosbag2 stores them (plain dicts), rclpy conversion
+    topics    the suite's topic table (types, publisher QoS)
+    cdr       exact CDR bytes without DDS (encode), decoding from embedded schemas (Codec)
+    metadata  rosbag2 metadata.yaml / serialized_metadata (version 9)
+    records   damage-tolerant low-level MCAP parsing
+    writer    BagWriter
+    reader    BagReader, BagMessage
+    repair    repair() -> RepairReport
+    cli       ``track-twin bag info|repair`` sub-commands
+
+Importing this package does not import rclpy.
+"""
+
+from track_twin.bag.cdr import Codec, encode, installed_codec
+from track_twin.bag.errors import (
+    BagCorruptError,
+    BagError,
+    BagExistsError,
+    BagNotFoundError,
+    BagTruncatedError,
+    BagWriteError,
+    MissingTopicsError,
+    NotAnMcapError,
+    SchemaError,
+)
+from track_twin.bag.metadata import TopicInfo
+from track_twin.bag.reader import BagMessage, BagReader
+from track_twin.bag.repair import RepairReport, repair
+from track_twin.bag.topics import SUITE_TOPICS, TopicSpec, qos_for
+from track_twin.bag.writer import BagWriter
+
+__all__ = [
+    "SUITE_TOPICS", "BagCorruptError", "BagError", "BagExistsError", "BagMessage", "BagNotFoundError",
+    "BagReader", "BagTruncatedError", "BagWriteError", "BagWriter", "Codec", "MissingTopicsError",
+    "NotAnMcapError", "RepairReport", "SchemaError", "TopicInfo", "TopicSpec", "encode", "installed_codec",
+    "qos_for", "repair",
+]

@@ -1,0 +1,157 @@
+"""repair(): rebuild a finalised, indexed bag from whatever is intact in a damaged one.
+
+Every complete chunk (CRC checked) and every loose message record of every storage file is copied,
+with its channel's schema and metadata verbatim, into a new file that is finalised like any
+:class:`~track_twin.bag.writer.BagWriter` output (summary, statistics, indexes, ``rosbag2``
+metadata record, ``metadata.yaml``). In place (default) the damaged file is kept beside the new one
+as ``<name>.mcap.damaged``; nothing is deleted.
+
+How many messages were lost: exact when the damaged file's summary survived (its statistics say
+how many there were); otherwise the messages of damaged chunks counted from their message
+indexes, plus an unknown number in a chunk the writer never finished (``lost_is_lower_bound``).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from track_twin.bag.errors import BagError
+from track_twin.bag.reader import BagReader
+from track_twin.bag.writer import BagWriter
+
+
+@dataclass
+class RepairReport:
+    """What :func:`repair` did."""
+
+    path: Path
+    output: Path | None = None
+    intact: bool = False
+    messages_recovered: int = 0
+    messages_lost: int = 0
+    lost_is_lower_bound: bool = False
+    chunks_damaged: int = 0
+    unfinished: bool = False
+    topics: dict[str, int] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+    kept_damaged: list[Path] = field(default_factory=list)
+
+    def summary(self) -> str:
+        """One line for the command line."""
+        if self.intact:
+            return f"{self.path}: intact, {self.messages_recovered} messages; nothing to repair"
+        lost = f"{'at least ' if self.lost_is_lower_bound else ''}{self.messages_lost}"
+        why = []
+        if self.chunks_damaged:
+            why.append(f"{self.chunks_damaged} damaged chunk{'s' if self.chunks_damaged != 1 else ''}")
+        if self.unfinished:
+            why.append("writer did not finish")
+        return (f"{self.path}: recovered {self.messages_recovered} messages on {len(self.topics)} topics, "
+                f"lost {lost}{' (' + ', '.join(why) + ')' if why else ''}; repaired bag: {self.output}")
+
+
+def _custom_data(reader: BagReader) -> dict[str, str]:
+    try:
+        info = yaml.safe_load(reader.metadata_record().get("serialized_metadata", "") or "{}")
+        custom = info.get("custom_data") if isinstance(info, dict) else None
+        return {str(k): str(v) for k, v in (custom or {}).items()}
+    except yaml.YAMLError:
+        return {}
+
+
+def repair(path: str | os.PathLike[str], output: str | os.PathLike[str] | None = None, *,
+           force: bool = False) -> RepairReport:
+    """Repair a bag (directory or ``.mcap``).
+
+    Args:
+        path: the damaged bag.
+        output: a new bag directory for the result; None: repair in place (damaged file kept as
+            ``*.mcap.damaged``).
+        force: rewrite even if the bag is intact.
+
+    Raises BagError (e.g. NotAnMcapError) when nothing at all can be read.
+    """
+    src = Path(path)
+    report = RepairReport(path=src)
+    with BagReader(src) as reader:
+        layouts = reader.layouts()
+        report.unfinished = any(not lay.finalised for _, lay in layouts)
+        expected = None
+        if all(lay.summary_ok and lay.statistics is not None for _, lay in layouts):
+            expected = sum(lay.statistics.message_count for _, lay in layouts if lay.statistics)
+        bag_dir = src if src.is_dir() else src.parent
+        if output is not None:
+            out_dir, file_name = Path(output), None
+        elif src.is_dir():
+            out_dir, file_name = src.with_name(f".{src.name}.repair"), f"{src.name}_0.mcap"
+        else:
+            out_dir, file_name = src.with_name(f".{src.stem}.repair"), src.name
+        writer = BagWriter(out_dir, overwrite=output is None, file_name=file_name,
+                           custom_data={**_custom_data(reader), "repaired_by": "track-twin bag repair"})
+        with writer:
+            declared: set[str] = set()
+            for m in reader.messages():
+                if m.topic not in declared:
+                    _declare(reader, writer, m.topic)
+                    declared.add(m.topic)
+                writer.write(m.topic, m.raw, m.log_time, m.publish_time or m.log_time or 1, m.sequence)
+            # topics known from the channels but without a surviving message
+            for _, lay in layouts:
+                for ch in lay.channels.values():
+                    if ch.topic not in declared:
+                        _declare(reader, writer, ch.topic)
+                        declared.add(ch.topic)
+        report.problems = list(reader.problems)
+        stats = reader.salvage_stats()
+        report.chunks_damaged = stats["damaged_chunks"]
+        report.messages_recovered = writer.message_count
+        report.topics = writer.counts
+        if expected is not None:
+            report.messages_lost = max(0, expected - writer.message_count)
+        else:
+            report.messages_lost = stats["lost_known"] + stats["unknown_channel"]
+            report.lost_is_lower_bound = report.unfinished or stats["uncounted_chunks"] > 0
+        report.intact = not report.problems and not force
+        if report.intact and output is None:
+            shutil.rmtree(out_dir, ignore_errors=True)
+            if src.is_dir() and not (src / "metadata.yaml").is_file():
+                from track_twin.bag.metadata import write_metadata_yaml
+
+                write_metadata_yaml(src, writer.info() | {"relative_file_paths": [p.name for p in reader.files]})
+            return report
+    if output is not None:
+        report.output = Path(output)
+        return report
+    # in place: keep every damaged file as *.damaged, move the new file in, rewrite metadata.yaml
+    try:
+        for f in [p for p, _ in layouts]:
+            keep = f.with_name(f.name + ".damaged")
+            os.replace(f, keep)
+            report.kept_damaged.append(keep)
+        target = bag_dir / writer.mcap_path.name
+        os.replace(writer.mcap_path, target)
+        if src.is_dir():
+            os.replace(out_dir / "metadata.yaml", src / "metadata.yaml")
+        shutil.rmtree(out_dir, ignore_errors=True)
+    except OSError as e:
+        raise BagError(f"{src}: repaired file written to {out_dir} but could not be moved in place "
+                       f"({e.strerror or e})") from None
+    report.output = src
+    return report
+
+
+def _declare(reader: BagReader, writer: BagWriter, topic: str) -> None:
+    for _, lay in reader.layouts():
+        for ch in lay.channels.values():
+            if ch.topic == topic:
+                sch = lay.schemas.get(ch.schema_id)
+                if sch is None:
+                    continue
+                writer.add_channel_raw(topic, sch.name, sch.encoding, sch.data, ch.metadata)
+                return
+    raise BagError(f"{reader.path}: topic {topic} has no schema left in the file")

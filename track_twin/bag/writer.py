@@ -1,0 +1,332 @@
+"""BagWriter: a rosbag2-layout MCAP bag (``BAG/BAG_0.mcap`` + ``BAG/metadata.yaml``).
+
+What it writes (the rules of rosbag2's MCAP storage plugin, ROS 2 Jazzy):
+header profile ``ros2``; one schema per type (``pkg/msg/Type``, encoding ``ros2msg``, the full text
+with dependencies, see :mod:`track_twin.bag.schema`); one channel per topic (message encoding
+``cdr``, metadata ``offered_qos_profiles`` (YAML list) and ``topic_type_hash`` (RIHS01)); messages
+in zstd chunks with CRCs and message indexes; on close a ``rosbag2`` metadata record
+(``serialized_metadata``), the summary (schemas, channels, statistics, chunk and metadata indexes,
+summary offsets) and the footer; then ``metadata.yaml`` (version 9).
+
+Crash safety: the file is unbuffered and the mcap writer emits each chunk (and its message indexes)
+with single writes, so a SIGKILL leaves every finished chunk on disk; :func:`track_twin.bag.repair`
+turns such a file into a finalised one. ``flush_interval`` bounds how long a message may sit in the
+open chunk (the most a crash can lose); :meth:`BagWriter.flush` ends the chunk now.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from mcap.writer import CompressionType, IndexType, Writer
+
+from track_twin.bag import qos as qos_mod
+from track_twin.bag import schema
+from track_twin.bag.errors import BagError, BagExistsError, BagWriteError
+from track_twin.bag.metadata import ROS_DISTRO, TopicInfo, bag_info, dump_info, write_metadata_yaml
+
+DEFAULT_CHUNK_SIZE = 1 << 20  # bytes of uncompressed records per chunk
+_TOPIC = re.compile(r"^/[A-Za-z0-9_~{}/]*$")
+
+
+def _library() -> str:
+    try:
+        return f"track-twin {version('track-twin')}; mcap-python {version('mcap')}"
+    except PackageNotFoundError:  # pragma: no cover - not installed as a distribution
+        return "track-twin; mcap-python"
+
+
+class _Sink:
+    """An unbuffered binary file for the mcap writer: every write reaches the OS at once."""
+
+    def __init__(self, path: Path) -> None:
+        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        self._pos = 0
+
+    def write(self, data: bytes | bytearray | memoryview) -> int:
+        view = memoryview(data)
+        n = len(view)
+        while view:
+            k = os.write(self._fd, view)
+            view = view[k:]
+        self._pos += n
+        return n
+
+    def tell(self) -> int:
+        return self._pos
+
+    def flush(self) -> None:
+        pass
+
+    def close(self, sync: bool = True) -> None:
+        if self._fd >= 0:
+            try:
+                if sync:
+                    os.fsync(self._fd)
+            finally:
+                os.close(self._fd)
+                self._fd = -1
+
+
+def bag_paths(path: str | os.PathLike[str], file_name: str | None = None) -> tuple[Path, Path]:
+    """(bag directory, its ``.mcap``) for a bag path (rosbag2 names it ``<dir name>_0.mcap``)."""
+    d = Path(path)
+    if d.suffix == ".mcap":
+        raise BagWriteError(f"{d}: give the bag directory, not a .mcap name (rosbag2 layout: BAG/BAG_0.mcap)")
+    return d, d / (file_name or f"{d.name}_0.mcap")
+
+
+class BagWriter:
+    """Write one rosbag2-layout MCAP bag. Use as a context manager or call :meth:`close`.
+
+    Args:
+        path: bag directory to create (``BAG``; the file is ``BAG/BAG_0.mcap``).
+        chunk_size: uncompressed bytes per chunk before it is compressed and written.
+        flush_interval: seconds (wall clock) after which an open chunk is written even if not
+            full; None: only when full (and on :meth:`flush` / close).
+        overwrite: replace an existing bag directory (removed first).
+        custom_data: string key/values for rosbag2's ``custom_data``.
+        file_name: name of the ``.mcap`` inside the directory (default ``<dir name>_0.mcap``).
+
+    Thread safe (one lock); the recorder writes from its executor thread.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 flush_interval: float | None = None, overwrite: bool = False,
+                 custom_data: Mapping[str, str] | None = None, file_name: str | None = None) -> None:
+        self.path, self.mcap_path = bag_paths(path, file_name)
+        if chunk_size < 1024:
+            raise BagWriteError(f"chunk_size {chunk_size} is below 1024 bytes")
+        self._chunk_size = int(chunk_size)
+        self._flush_interval = flush_interval
+        self._overwrite = overwrite
+        self._custom = {str(k): str(v) for k, v in (custom_data or {}).items()}
+        self._lock = threading.Lock()
+        self._writer: Writer | None = None
+        self._sink: _Sink | None = None
+        self._closed = False
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._topics: dict[str, TopicInfo] = {}
+        self._start = 0
+        self._end = 0
+        self._count = 0
+        self._chunk_opened = time.monotonic()
+        self._pending = 0
+
+    # -- life cycle ---------------------------------------------------------------------------
+    def open(self) -> BagWriter:
+        """Create the bag directory and start the file (called by ``__enter__``)."""
+        if self._writer is not None or self._closed:
+            raise BagWriteError(f"{self.path}: bag already opened")
+        if self.path.exists():
+            if not self.path.is_dir():
+                raise BagExistsError(f"{self.path}: exists and is not a directory")
+            if any(self.path.iterdir()):
+                if not self._overwrite:
+                    raise BagExistsError(f"{self.path}: exists and is not empty (choose another output or overwrite)")
+                shutil.rmtree(self.path)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            self._sink = _Sink(self.mcap_path)
+        except OSError as e:
+            raise BagWriteError(f"{self.path}: cannot create the bag ({e.strerror or e})") from None
+        self._writer = Writer(self._sink, chunk_size=self._chunk_size, compression=CompressionType.ZSTD,
+                              index_types=IndexType.ALL, repeat_channels=True, repeat_schemas=True,
+                              use_chunking=True, use_statistics=True, use_summary_offsets=True,
+                              enable_crcs=True)
+        self._guard(self._writer.start, "ros2", _library())
+        self._chunk_opened = time.monotonic()
+        return self
+
+    def __enter__(self) -> BagWriter:
+        return self.open() if self._writer is None else self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def message_count(self) -> int:
+        return self._count
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written per topic."""
+        return {name: t.message_count for name, t in self._topics.items()}
+
+    @property
+    def topics(self) -> dict[str, TopicInfo]:
+        return dict(self._topics)
+
+    # -- topics -------------------------------------------------------------------------------
+    def add_topic(self, name: str, type_name: str, *, qos_profiles: Sequence[Mapping[str, Any]] | None = None,
+                  msgdef: str | None = None, type_hash: str | None = None) -> None:
+        """Declare a topic. Idempotent for the same type; another type for a known topic is an error.
+
+        Args:
+            name: topic name (``/track/body_states``).
+            type_name: ``pkg/msg/Type`` (``pkg/Type`` accepted).
+            qos_profiles: offered QoS profile dicts (:mod:`track_twin.bag.qos`); None: one default
+                reliable keep_last 10 profile.
+            msgdef: ``ros2msg`` schema text; None: built from the installed definitions.
+            type_hash: RIHS01 hash; None: the installed type's.
+        """
+        if not _TOPIC.match(name):
+            raise BagWriteError(f"topic name {name!r} is not an absolute ROS topic name")
+        typ = schema.normalize_type(type_name)
+        profiles = [dict(p) for p in (qos_profiles if qos_profiles is not None else [qos_mod.profile()])]
+        for p in profiles:
+            try:
+                qos_mod.validate(p)
+            except ValueError as e:
+                raise BagWriteError(f"{name}: {e}") from None
+        text = msgdef if msgdef is not None else schema.msgdef(typ)
+        digest = type_hash if type_hash is not None else schema.type_hash(typ)
+        metadata = {"offered_qos_profiles": qos_mod.dump(profiles), "topic_type_hash": digest}
+        with self._lock:
+            known = self._topics.get(name)
+            if known is not None:
+                if known.type_name != typ:
+                    raise BagWriteError(f"{name}: already added as {known.type_name}, not {typ}")
+                return
+            self._add_channel(name, typ, "ros2msg", text.encode("utf-8"), metadata)
+            self._topics[name] = TopicInfo(name, typ, 0, profiles, digest)
+
+    def _add_channel(self, topic: str, type_name: str, schema_encoding: str, schema_data: bytes,
+                     metadata: Mapping[str, str]) -> None:
+        """Register schema (once per type) and channel; caller holds the lock."""
+        w = self._require_open()
+        sid = self._schemas.get(type_name)
+        if sid is None:
+            sid = self._guard(w.register_schema, type_name, schema_encoding, schema_data)
+            self._schemas[type_name] = sid
+        self._channels[topic] = self._guard(w.register_channel, topic, "cdr", sid, dict(metadata))
+
+    def add_channel_raw(self, topic: str, type_name: str, schema_encoding: str, schema_data: bytes,
+                        metadata: Mapping[str, str]) -> None:
+        """Declare a topic with schema and channel metadata given verbatim (used by repair)."""
+        with self._lock:
+            if topic in self._topics:
+                return
+            self._add_channel(topic, type_name, schema_encoding, schema_data, metadata)
+            try:
+                profiles = qos_mod.load(metadata.get("offered_qos_profiles", ""))
+            except (ValueError, Exception):
+                profiles = []
+            self._topics[topic] = TopicInfo(topic, type_name, 0, profiles, metadata.get("topic_type_hash", ""))
+
+    # -- messages -----------------------------------------------------------------------------
+    def write(self, topic: str, data: bytes | bytearray | memoryview, log_time_ns: int,
+              publish_time_ns: int | None = None, sequence: int = 0) -> None:
+        """Append one serialised (CDR) message.
+
+        ``log_time_ns``: receive time (rosbag2's recv_timestamp; replay paces by it);
+        ``publish_time_ns``: send time (None: the log time). rosbag2 players treat a publish time
+        of 0 as missing, so 0 is refused: offset sim time by an epoch if you write sim time.
+        """
+        pub = log_time_ns if publish_time_ns is None else publish_time_ns
+        if log_time_ns < 0 or pub <= 0:
+            raise BagWriteError(f"{topic}: log time {log_time_ns} / publish time {pub}: times must be > 0 ns")
+        with self._lock:
+            w = self._require_open()
+            cid = self._channels.get(topic)
+            if cid is None:
+                raise BagWriteError(f"{topic}: not added to the bag (call add_topic first)")
+            self._guard(w.add_message, cid, int(log_time_ns), bytes(data), int(pub), int(sequence) & 0xFFFFFFFF)
+            if self._count == 0 or log_time_ns < self._start:
+                self._start = int(log_time_ns)
+            if log_time_ns > self._end:
+                self._end = int(log_time_ns)
+            self._count += 1
+            self._pending += 1
+            self._topics[topic].message_count += 1
+            if self._flush_interval is not None and time.monotonic() - self._chunk_opened >= self._flush_interval:
+                self._flush_locked()
+
+    def flush(self) -> None:
+        """Write the open chunk now (a crash after this loses nothing written before it)."""
+        with self._lock:
+            if self._writer is not None and not self._closed:
+                self._flush_locked()
+
+    def flush_if_due(self) -> None:
+        """:meth:`flush` if the open chunk is older than ``flush_interval`` (for idle timers)."""
+        if self._flush_interval is not None and self._pending and \
+                time.monotonic() - self._chunk_opened >= self._flush_interval:
+            self.flush()
+
+    def _flush_locked(self) -> None:
+        if self._pending:
+            self._guard(self._require_open().flush)
+        self._pending = 0
+        self._chunk_opened = time.monotonic()
+
+    # -- closing ------------------------------------------------------------------------------
+    def info(self) -> dict[str, Any]:
+        """The rosbag2 ``rosbag2_bagfile_information`` of what has been written so far."""
+        files = [(self.mcap_path.name, self._start, max(0, self._end - self._start), self._count)]
+        return bag_info(list(self._topics.values()), files, custom_data=self._custom)
+
+    def close(self) -> dict[str, Any]:
+        """Finalise: last chunk, rosbag2 metadata record, summary, footer, metadata.yaml.
+
+        Returns the bag information mapping. Closing twice is harmless.
+        """
+        with self._lock:
+            if self._closed:
+                return self.info()
+            if self._writer is None:
+                self._closed = True
+                return self.info()
+            info = self.info()
+            w = self._writer
+            self._guard(w.add_metadata, "rosbag2", {"serialized_metadata": dump_info(info), "ROS_DISTRO": ROS_DISTRO})
+            self._guard(w.finish)
+            self._closed = True
+            assert self._sink is not None
+            try:
+                self._sink.close()
+            except OSError as e:
+                raise BagWriteError(f"{self.mcap_path}: cannot close ({e.strerror or e})") from None
+            try:
+                write_metadata_yaml(self.path, info)
+            except OSError as e:
+                raise BagWriteError(f"{self.path}: cannot write metadata.yaml ({e.strerror or e})") from None
+            return info
+
+    def abandon(self) -> None:
+        """Close the file without finalising it, as a crash would (for tests and benchmarks)."""
+        with self._lock:
+            if self._sink is not None:
+                self._sink.close(sync=False)
+            self._closed = True
+
+    # -- helpers ------------------------------------------------------------------------------
+    def _require_open(self) -> Writer:
+        if self._closed:
+            raise BagWriteError(f"{self.path}: bag is closed")
+        if self._writer is None:
+            raise BagWriteError(f"{self.path}: bag is not open (use it as a context manager or call open())")
+        return self._writer
+
+    def _guard(self, fn: Any, *args: Any) -> Any:
+        try:
+            return fn(*args)
+        except BagError:
+            raise
+        except OSError as e:
+            raise BagWriteError(f"{self.mcap_path}: write failed ({e.strerror or e})") from None
