@@ -45,14 +45,14 @@ class RepairReport:
         """One line for the command line."""
         if self.intact:
             return f"{self.path}: intact, {self.messages_recovered} messages; nothing to repair"
-        lost = f"{'at least ' if self.lost_is_lower_bound else ''}{self.messages_lost}"
         why = []
         if self.chunks_damaged:
             why.append(f"{self.chunks_damaged} damaged chunk{'s' if self.chunks_damaged != 1 else ''}")
         if self.unfinished:
-            why.append("writer did not finish")
+            why.append("the writer did not finish: what it had not written yet is not in the file")
+        lost = f"lost {self.messages_lost}" + (" counted, maybe more" if self.lost_is_lower_bound else "")
         return (f"{self.path}: recovered {self.messages_recovered} messages on {len(self.topics)} topics, "
-                f"lost {lost}{' (' + ', '.join(why) + ')' if why else ''}; repaired bag: {self.output}")
+                f"{lost}{' (' + '; '.join(why) + ')' if why else ''}; repaired bag: {self.output}")
 
 
 def _custom_data(reader: BagReader) -> dict[str, str]:
@@ -88,7 +88,7 @@ def repair(path: str | os.PathLike[str], output: str | os.PathLike[str] | None =
         if output is not None:
             out_dir, file_name = Path(output), None
         elif src.is_dir():
-            out_dir, file_name = src.with_name(f".{src.name}.repair"), f"{src.name}_0.mcap"
+            out_dir, file_name = src.with_name(f".{src.name}.repair"), reader.files[0].name
         else:
             out_dir, file_name = src.with_name(f".{src.stem}.repair"), src.name
         writer = BagWriter(out_dir, overwrite=output is None, file_name=file_name,
