@@ -100,6 +100,7 @@ class BagReader:
     Attributes:
         files: the storage files read, in order.
         problems: one-line descriptions of everything found wrong (empty for a healthy bag).
+        problem_records: the same as :class:`~track_twin.bag.records.Problem` (kind, offset).
     """
 
     def __init__(self, path: str | os.PathLike[str], *, strict: bool = False) -> None:
@@ -107,6 +108,7 @@ class BagReader:
         self.strict = strict
         self.files: list[Path] = []
         self.problems: list[str] = []
+        self.problem_records: list[Problem] = []
         self._files: list[_File] = []
         self._codec: Codec | None = None
         self._topics: dict[str, TopicInfo] | None = None
@@ -149,6 +151,7 @@ class BagReader:
     def _problem(self, f: _File, p: Problem) -> None:
         text = f"{f.path}: {p.message}"
         self.problems.append(text)
+        self.problem_records.append(p)
         if self.strict:
             raise (BagTruncatedError if p.kind in ("truncated", "unfinished") else BagCorruptError)(text)
 

@@ -36,7 +36,7 @@ class RepairReport:
     messages_lost: int = 0
     lost_is_lower_bound: bool = False
     chunks_damaged: int = 0
-    unfinished: bool = False
+    unfinished: bool = False  # the file ends early (truncated, or the writer never finished it)
     topics: dict[str, int] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     kept_damaged: list[Path] = field(default_factory=list)
@@ -49,7 +49,7 @@ class RepairReport:
         if self.chunks_damaged:
             why.append(f"{self.chunks_damaged} damaged chunk{'s' if self.chunks_damaged != 1 else ''}")
         if self.unfinished:
-            why.append("the writer did not finish: what it had not written yet is not in the file")
+            why.append("the file is cut short or was never finished: what the writer still held is not in it")
         lost = f"lost {self.messages_lost}" + (" counted, maybe more" if self.lost_is_lower_bound else "")
         return (f"{self.path}: recovered {self.messages_recovered} messages on {len(self.topics)} topics, "
                 f"{lost}{' (' + '; '.join(why) + ')' if why else ''}; repaired bag: {self.output}")
@@ -80,7 +80,6 @@ def repair(path: str | os.PathLike[str], output: str | os.PathLike[str] | None =
     report = RepairReport(path=src)
     with BagReader(src) as reader:
         layouts = reader.layouts()
-        report.unfinished = any(not lay.finalised for _, lay in layouts)
         expected = None
         if all(lay.summary_ok and lay.statistics is not None for _, lay in layouts):
             expected = sum(lay.statistics.message_count for _, lay in layouts if lay.statistics)
@@ -107,6 +106,7 @@ def repair(path: str | os.PathLike[str], output: str | os.PathLike[str] | None =
                         _declare(reader, writer, ch.topic)
                         declared.add(ch.topic)
         report.problems = list(reader.problems)
+        report.unfinished = any(p.kind in ("truncated", "unfinished") for p in reader.problem_records)
         stats = reader.salvage_stats()
         report.chunks_damaged = stats["damaged_chunks"]
         report.messages_recovered = writer.message_count
