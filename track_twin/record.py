@@ -9,8 +9,13 @@ How it records:
   rosbag2 does: reliable only if every publisher is reliable, transient_local only if every
   publisher is; keep_last with a deep history (``depth``, default 1000). The offered QoS profiles
   and the type hash from the graph go into the channel metadata.
-* Subscriptions are ``raw=True``: the CDR bytes that arrived are stored as they are. Log time is
-  the DDS reception time, publish time the source timestamp (both from the message info).
+* Subscriptions are ``raw=True``: the CDR bytes that arrived are stored in canonical form
+  (:meth:`track_twin.bag.cdr.Codec.canonical`: the same field bytes, alignment padding zeroed,
+  zero-padded to 4 bytes). Fast DDS leaves stale bytes in the padding when a publisher's buffer is
+  reused for a message of another layout, and pads differently within one process; canonical
+  bytes make the bag byte-identical to the batch path's ``encode`` and independent of where the
+  recorder ran. Log time is the DDS reception time, publish time the source timestamp (both from
+  the message info).
 * Throughput: each subscription callback drains its subscription's queue with ``take_message``
   (one executor wake-up per burst instead of one per message); measured > 30 k msg/s of 4 KB
   messages on 2 cores, against ~6 k msg/s for the suite at 1 kHz.
@@ -37,7 +42,8 @@ from pathlib import Path
 from typing import Any
 
 from track_twin.bag import qos as qos_mod
-from track_twin.bag.errors import BagError
+from track_twin.bag.cdr import installed_codec, wire_form
+from track_twin.bag.errors import BagError, SchemaError
 from track_twin.bag.topics import SUITE_TOPICS
 from track_twin.bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
 
@@ -71,6 +77,8 @@ class Recorder:
         self.depth = int(depth)
         self._log = log or (lambda line: node.get_logger().info(line))
         self._subs: dict[str, Any] = {}
+        self._types: dict[str, str] = {}
+        self._codec = installed_codec()
         self._warned: set[str] = set()
         self._lock = threading.Lock()
         self._closed = False
@@ -128,8 +136,14 @@ class Recorder:
         request = qos_mod.adapt(offered, qos_mod.profile(depth=self.depth))
         hashes = {str(i.topic_type_hash) for i in infos if getattr(i, "topic_type_hash", None) is not None}
         hashes = {h for h in hashes if h.startswith("RIHS01_") and h != "RIHS01_" + "0" * 64}
+        try:
+            installed_codec(type_name)
+        except SchemaError as e:
+            self._warn_once(topic, f"not recording {topic}: {e}")
+            return
         self.writer.add_topic(topic, type_name, qos_profiles=offered,
                               type_hash=hashes.pop() if len(hashes) == 1 else None)
+        self._types[topic] = type_name
         holder: list[Any] = []
         sub = self.node.create_subscription(msg_type, topic, lambda data, info: self._on_message(topic, holder[0],
                                             data, info), qos_mod.to_rclpy(request), raw=True)
@@ -141,6 +155,12 @@ class Recorder:
     def _store(self, topic: str, data: bytes, info: Mapping[str, int]) -> None:
         recv = int(info.get("received_timestamp") or 0) or time.time_ns()
         src = int(info.get("source_timestamp") or 0) or recv
+        type_name = self._types[topic]
+        try:
+            data = self._codec.canonical(data, type_name)
+        except SchemaError as e:  # store what came, as it came
+            self._warn_once(topic + "#cdr", f"{topic}: stored a message as received: {e}")
+            data = wire_form(data)
         self.writer.write(topic, data, recv, src, int(info.get("publication_sequence_number") or 0))
 
     def _on_message(self, topic: str, sub: Any, data: bytes, info: Mapping[str, int]) -> None:

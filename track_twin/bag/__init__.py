@@ -17,7 +17,7 @@ Module map::
 Importing this package does not import rclpy.
 """
 
-from track_twin.bag.cdr import Codec, encode, installed_codec
+from track_twin.bag.cdr import Codec, encode, installed_codec, wire_form
 from track_twin.bag.errors import (
     BagCorruptError,
     BagError,
@@ -39,5 +39,5 @@ __all__ = [
     "SUITE_TOPICS", "BagCorruptError", "BagError", "BagExistsError", "BagMessage", "BagNotFoundError",
     "BagReader", "BagTruncatedError", "BagWriteError", "BagWriter", "Codec", "MissingTopicsError",
     "NotAnMcapError", "RepairReport", "SchemaError", "TopicInfo", "TopicSpec", "encode", "installed_codec",
-    "qos_for", "repair",
+    "qos_for", "repair", "wire_form",
 ]

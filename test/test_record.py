@@ -1,0 +1,204 @@
+"""track-record over real DDS: every suite message type recorded byte for byte; SIGINT and SIGTERM
+leave a finalised, indexed bag; SIGKILL leaves complete chunks that repair recovers (loss at most
+the open chunk); the Recorder class runs in a launcher-style executor thread."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from mcap.reader import make_reader  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rosbags.highlevel import AnyReader  # noqa: E402
+
+from track_twin.bag import SUITE_TOPICS, BagReader, BagWriter, encode, repair  # noqa: E402
+from track_twin.bag import qos as bag_qos  # noqa: E402
+from track_twin.bag import schema as bag_schema  # noqa: E402
+from track_twin.bag.samples import sample  # noqa: E402
+from track_twin.record import Recorder, import_message  # noqa: E402
+
+pytestmark = [pytest.mark.dds, pytest.mark.timeout(180)]
+
+
+@pytest.fixture(scope="module")
+def node():
+    rclpy.init()
+    n = rclpy.create_node("record_test")
+    yield n
+    n.destroy_node()
+    rclpy.shutdown()
+
+
+def start_recorder(bag, *extra):
+    return subprocess.Popen([sys.executable, "-m", "track_twin.record", "-o", str(bag), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def make_publishers(node, topics):
+    return {t: node.create_publisher(import_message(SUITE_TOPICS[t].type_name), t,
+                                     bag_qos.to_rclpy(SUITE_TOPICS[t].qos)) for t in topics}
+
+
+def wait_matched(pubs, proc, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while any(p.get_subscription_count() < 1 for p in pubs.values()):
+        assert proc.poll() is None, f"recorder died: {proc.stderr.read()}"
+        assert time.monotonic() < deadline, "recorder did not subscribe within 30 s"
+        time.sleep(0.02)
+
+
+def stop(proc, sig, timeout=30.0):
+    proc.send_signal(sig)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        raise AssertionError(f"recorder did not stop on {sig!r}: {err}") from None
+    return proc.returncode, out, err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_records_every_suite_type_and_finalises_on_signal(node, tmp_path, sig):
+    bag = tmp_path / "rec"
+    proc = start_recorder(bag, "--flush-interval", "60")
+    pubs = {}
+    try:
+        pubs = make_publishers(node, SUITE_TOPICS)
+        wait_matched(pubs, proc)
+        sent = {t: [] for t in pubs}
+        for step in range(30):
+            for t, p in pubs.items():
+                m = sample(t, step, seed=11)
+                p.publish(m)
+                sent[t].append(encode(m))
+        for p in pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=10))
+        rc, out, err = stop(proc, sig)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for p in pubs.values():
+            node.destroy_publisher(p)
+    assert rc == 0, err
+    assert "Traceback" not in err
+    assert f"bag {bag}: {30 * len(SUITE_TOPICS)} messages" in out
+    with BagReader(bag, strict=True) as r:
+        assert r.finalised
+        got = {t: [] for t in SUITE_TOPICS}
+        for m in r.messages():
+            got[m.topic].append(m.raw)
+            assert 0 < m.publish_time <= m.log_time + 10**9
+        assert got == sent  # every message, in order, byte for byte
+        for t, info in r.topics.items():
+            assert info.type_hash == bag_schema.type_hash(SUITE_TOPICS[t].type_name)
+            assert [q["reliability"] for q in info.qos_profiles] == ["reliable"]
+    with open(bag / "rec_0.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+        assert summary.chunk_indexes and all(ci.message_index_offsets for ci in summary.chunk_indexes)
+    with AnyReader([bag]) as r:  # strict, embedded schemas only
+        for conn, _, raw in r.messages():
+            r.deserialize(raw, conn.msgtype)
+
+
+def test_sigkill_loses_at_most_the_open_chunk(node, tmp_path):
+    bag = tmp_path / "killed"
+    chunk = 64 * 1024
+    proc = start_recorder(bag, "--topics", "/track/body_states", "/track/link_stress",
+                          "--chunk-size", str(chunk), "--flush-interval", "1000")
+    pubs = {}
+    try:
+        pubs = make_publishers(node, ["/track/body_states", "/track/link_stress"])
+        wait_matched(pubs, proc)
+        sent = []
+        for step in range(150):
+            for t, p in pubs.items():
+                m = sample(t, step)
+                p.publish(m)
+                sent.append((t, encode(m)))
+            time.sleep(0.002)
+        for p in pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=10))
+        time.sleep(1.0)  # let the recorder take everything (it would be in its open chunk)
+        proc.send_signal(signal.SIGKILL)
+        proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for p in pubs.values():
+            node.destroy_publisher(p)
+    with BagReader(bag) as r:
+        assert not r.finalised
+        salvaged = [(m.topic, m.raw) for m in r.messages()]
+    report = repair(bag)
+    assert report.unfinished and report.lost_is_lower_bound
+    recovered = report.messages_recovered
+    assert recovered == len(salvaged) > 0
+    for topic in pubs:  # complete chunks hold a prefix of each topic's stream
+        mine = [raw for t, raw in salvaged if t == topic]
+        assert mine == [raw for t, raw in sent if t == topic][: len(mine)]
+    per_chunk = chunk // min(len(raw) for _, raw in sent) + 2
+    lost = len(sent) - recovered
+    assert lost <= per_chunk, f"lost {lost} messages, more than one chunk ({per_chunk})"
+    print(f"SIGKILL: published {len(sent)}, recovered {recovered}, lost {lost} (one chunk holds <= {per_chunk})")
+    with AnyReader([bag]) as r:
+        assert sum(1 for _ in r.messages()) == recovered
+
+
+def test_recorder_class_in_an_executor_thread(node, tmp_path):
+    """The launcher's way: Recorder on its own node, spun by its own SingleThreadedExecutor."""
+    rec_node = rclpy.create_node("in_process_recorder")
+    writer = BagWriter(tmp_path / "inproc").open()
+    recorder = Recorder(rec_node, writer, ["/track/joint_forces"], log=lambda line: None)
+    ex = SingleThreadedExecutor()
+    ex.add_node(rec_node)
+    stop_flag = threading.Event()
+
+    def spin():
+        while not stop_flag.is_set():
+            ex.spin_once(timeout_sec=0.05)
+
+    th = threading.Thread(target=spin, daemon=True)
+    th.start()
+    pub = node.create_publisher(import_message("track_msgs/msg/JointForces"), "/track/joint_forces",
+                                bag_qos.to_rclpy(SUITE_TOPICS["/track/joint_forces"].qos))
+    try:
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() < 1:
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        assert recorder.subscribed == ["/track/joint_forces"]
+        for step in range(200):
+            pub.publish(sample("/track/joint_forces", step))
+        assert pub.wait_for_all_acked(Duration(seconds=10))
+        deadline = time.monotonic() + 10
+        while recorder.counts["/track/joint_forces"] < 200 and time.monotonic() < deadline:
+            time.sleep(0.02)
+    finally:
+        stop_flag.set()
+        th.join(timeout=5)
+        info = recorder.close()
+        ex.shutdown()
+        rec_node.destroy_node()
+        node.destroy_publisher(pub)
+    assert info["message_count"] == 200
+    with BagReader(tmp_path / "inproc", strict=True) as r:
+        assert [r.decode(m).step for m in r.messages()] == list(range(200))
+
+
+def test_record_cli_errors_are_one_line(tmp_path):
+    bag = tmp_path / "exists"
+    bag.mkdir()
+    (bag / "x").write_text("x")
+    p = subprocess.run([sys.executable, "-m", "track_twin.record", "-o", str(bag), "--duration", "0.1"],
+                       capture_output=True, text=True, timeout=60, env=dict(os.environ))
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert p.stderr.strip().count("\n") == 0 and "not empty" in p.stderr
