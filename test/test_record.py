@@ -19,7 +19,7 @@ from rclpy.duration import Duration  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from track_twin.bag import SUITE_TOPICS, BagReader, BagWriter, encode, repair  # noqa: E402
+from track_twin.bag import SUITE_TOPICS, BagReader, BagWriter, encode, offered_qos_for, repair  # noqa: E402
 from track_twin.bag import qos as bag_qos  # noqa: E402
 from track_twin.bag import schema as bag_schema  # noqa: E402
 from track_twin.bag.samples import sample  # noqa: E402
@@ -100,7 +100,7 @@ def test_records_every_suite_type_and_finalises_on_signal(node, tmp_path, sig):
         assert got == sent  # every message, in order, byte for byte
         for t, info in r.topics.items():
             assert info.type_hash == bag_schema.type_hash(SUITE_TOPICS[t].type_name)
-            assert [q["reliability"] for q in info.qos_profiles] == ["reliable"]
+            assert info.qos_profiles == [offered_qos_for(t)]  # what the batch path writes too
     with open(bag / "rec_0.mcap", "rb") as f:
         summary = make_reader(f).get_summary()
         assert summary.chunk_indexes and all(ci.message_index_offsets for ci in summary.chunk_indexes)

@@ -32,12 +32,12 @@ from track_twin.bag.errors import (
 from track_twin.bag.metadata import TopicInfo
 from track_twin.bag.reader import BagMessage, BagReader
 from track_twin.bag.repair import RepairReport, repair
-from track_twin.bag.topics import SUITE_TOPICS, TopicSpec, qos_for
+from track_twin.bag.topics import SUITE_TOPICS, TopicSpec, offered_qos_for, qos_for
 from track_twin.bag.writer import BagWriter
 
 __all__ = [
     "SUITE_TOPICS", "BagCorruptError", "BagError", "BagExistsError", "BagMessage", "BagNotFoundError",
     "BagReader", "BagTruncatedError", "BagWriteError", "BagWriter", "Codec", "MissingTopicsError",
     "NotAnMcapError", "RepairReport", "SchemaError", "TopicInfo", "TopicSpec", "encode", "installed_codec",
-    "qos_for", "repair", "wire_form",
+    "offered_qos_for", "qos_for", "repair", "wire_form",
 ]

@@ -117,6 +117,19 @@ def to_rclpy(p: Mapping[str, Any], *, depth: int | None = None) -> Any:
                       avoid_ros_namespace_conventions=bool(p["avoid_ros_namespace_conventions"]))
 
 
+def as_offered(p: Mapping[str, Any]) -> QosDict:
+    """The profile as DDS discovery reports a publisher's offer (what a recorder stores): history
+    unknown with depth 0 (not announced), unset (0) durations infinite, liveliness automatic."""
+    out = dict(p)
+    out["history"], out["depth"] = "unknown", 0
+    for key in _DURATIONS:
+        if _dur_ns(out[key]) == 0:
+            out[key] = duration_dict(INFINITE_NS)
+    if out["liveliness"] == "system_default":
+        out["liveliness"] = "automatic"
+    return out
+
+
 def adapt(offered: Sequence[Mapping[str, Any]], default: Mapping[str, Any]) -> QosDict:
     """The profile a subscriber (recorder) should request to match every offered profile.
 

@@ -2,11 +2,17 @@
 QoS the bag layer assumes their publishers offer (the live nodes and ``track-twin simulate`` should
 use :func:`qos_for` so live and batch bags carry the same profiles).
 
-QoS choices (documented in the report): every state topic is reliable, volatile, keep_last with a
-deep history (1000: ~1 s at 1 kHz, so a subscriber that stalls briefly loses nothing); ``/clock``
-is reliable keep_last 10 (rclpy's time source subscribes best effort, which matches either);
-``/track/markers`` is reliable keep_last 10 (throttled, large); ``/diagnostics`` reliable
-keep_last 100; the input ``/track/cmd_sprocket_speed`` reliable keep_last 10.
+QoS choices: every topic is reliable and volatile. The state topics and ``/clock`` keep_last 1000
+(1 s at 1 kHz); ``/track/markers`` and ``/diagnostics`` keep_last 100; the input
+``/track/cmd_sprocket_speed`` keep_last 10. rclpy's time source subscribes to /clock best effort,
+which a reliable publisher matches.
+
+Why so deep: a reliable writer can only resend a sample while it is still in its history. Fast DDS
+(default profile) announces what it has with a heartbeat every 3 s, and its shared-memory
+transport drops samples under bursts; with keep_last 10 at 1 kHz a dropped /clock sample was
+overwritten before it could be resent (measured: 8 of 5000 lost). Depth 1000 covers 1 s; for
+lossless recording at 1 kHz also shorten the writer heartbeat
+(:func:`track_twin.replay.use_short_heartbeat`, 20 ms), as track-replay does.
 """
 
 from __future__ import annotations
@@ -30,12 +36,12 @@ def _state(name: str, type_name: str) -> TopicSpec:
 
 
 SUITE_TOPICS: dict[str, TopicSpec] = {t.name: t for t in (
-    TopicSpec("/clock", "rosgraph_msgs/msg/Clock", qos.profile(depth=10)),
+    _state("/clock", "rosgraph_msgs/msg/Clock"),
     _state("/track/body_states", "track_msgs/msg/BodyStates"),
     _state("/track/contacts", "track_msgs/msg/ContactForces"),
     _state("/track/joint_forces", "track_msgs/msg/JointForces"),
     _state("/joint_states", "sensor_msgs/msg/JointState"),
-    TopicSpec("/track/markers", "visualization_msgs/msg/MarkerArray", qos.profile(depth=10)),
+    TopicSpec("/track/markers", "visualization_msgs/msg/MarkerArray", qos.profile(depth=100)),
     _state("/track/link_stress", "track_msgs/msg/LinkStress"),
     TopicSpec("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", qos.profile(depth=100)),
     TopicSpec("/track/cmd_sprocket_speed", "std_msgs/msg/Float64", qos.profile(depth=10)),
@@ -45,3 +51,9 @@ SUITE_TOPICS: dict[str, TopicSpec] = {t.name: t for t in (
 def qos_for(topic: str) -> dict:
     """The suite's publisher QoS profile dict of a topic (a copy); KeyError for other topics."""
     return dict(SUITE_TOPICS[topic].qos)
+
+
+def offered_qos_for(topic: str) -> dict:
+    """The suite publisher's profile as a live recorder stores it (what discovery reports), so a
+    bag written by the batch path carries the same ``offered_qos_profiles`` as a live one."""
+    return qos.as_offered(SUITE_TOPICS[topic].qos)

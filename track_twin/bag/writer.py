@@ -33,6 +33,7 @@ from track_twin.bag import qos as qos_mod
 from track_twin.bag import schema
 from track_twin.bag.errors import BagError, BagExistsError, BagWriteError
 from track_twin.bag.metadata import ROS_DISTRO, TopicInfo, bag_info, dump_info, write_metadata_yaml
+from track_twin.bag.topics import SUITE_TOPICS, offered_qos_for
 
 DEFAULT_CHUNK_SIZE = 1 << 20  # bytes of uncompressed records per chunk
 _TOPIC = re.compile(r"^/[A-Za-z0-9_~{}/]*$")
@@ -180,15 +181,18 @@ class BagWriter:
         Args:
             name: topic name (``/track/body_states``).
             type_name: ``pkg/msg/Type`` (``pkg/Type`` accepted).
-            qos_profiles: offered QoS profile dicts (:mod:`track_twin.bag.qos`); None: one default
-                reliable keep_last 10 profile.
+            qos_profiles: offered QoS profile dicts (:mod:`track_twin.bag.qos`); None: for a suite
+                topic the suite publisher's profile as a live recording stores it
+                (:func:`track_twin.bag.topics.offered_qos_for`), else a reliable volatile one.
             msgdef: ``ros2msg`` schema text; None: built from the installed definitions.
             type_hash: RIHS01 hash; None: the installed type's.
         """
         if not _TOPIC.match(name):
             raise BagWriteError(f"topic name {name!r} is not an absolute ROS topic name")
         typ = schema.normalize_type(type_name)
-        profiles = [dict(p) for p in (qos_profiles if qos_profiles is not None else [qos_mod.profile()])]
+        if qos_profiles is None:
+            qos_profiles = [offered_qos_for(name) if name in SUITE_TOPICS else qos_mod.as_offered(qos_mod.profile())]
+        profiles = [dict(p) for p in qos_profiles]
         for p in profiles:
             try:
                 qos_mod.validate(p)
