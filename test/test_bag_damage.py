@@ -226,3 +226,17 @@ def test_tools_never_traceback(tmp_path, good, case):
             assert len(errors) == 1, f"{tool}: expected one error line, got {p.stderr!r}"
         if kind in ("foreign", "missing"):
             assert p.returncode == 2
+
+
+def test_broken_metadata_yaml_does_not_hide_the_data(tmp_path, good):
+    path, written, _, data = good
+    bag = damaged_copy(tmp_path, "m", data)
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [unclosed\n")
+    with BagReader(bag, strict=True) as r:
+        assert [(m.topic, m.raw) for m in r.messages()] == written
+    p = subprocess.run([sys.executable, "-m", "track_twin.bag.cli", "bag", "repair", str(bag)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert "metadata.yaml rewritten" in p.stdout
+    with AnyReader([bag]) as r:
+        assert sum(1 for _ in r.messages()) == len(written)

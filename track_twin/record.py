@@ -291,6 +291,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"track-record: bag {out}: {info['message_count']} messages", flush=True)
     for name, n in counts.items():
         print(f"  {name:32s} {n}")
+    unseen = [t for t in recorder.wanted if t not in counts]
+    if unseen:
+        print(f"track-record: no publisher appeared on: {', '.join(unseen)}", flush=True)
     return code
 
 

@@ -19,6 +19,8 @@
   The Fast DDS writer heartbeat is shortened to 20 ms for this process (an XML default profile,
   unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` is already set): with the default 3 s, a sample
   dropped by the shared-memory transport stalls an acknowledgement wait for up to 3 s.
+* ``--loop``: each pass starts again from the first message (sim time jumps back, as with
+  ``ros2 bag play --loop``).
 * Damaged bags are salvaged (what is intact is played, each problem is printed as one warning
   line); ``--strict`` refuses them. Errors are one line on stderr, exit code 2.
 """
@@ -84,13 +86,23 @@ def clock_bytes(ns: int) -> bytes:
 
 
 def use_short_heartbeat() -> None:
-    """Point Fast DDS at a default writer profile with a 20 ms heartbeat (before rclpy.init)."""
+    """Point Fast DDS at a default writer profile with a 20 ms heartbeat; call before rclpy.init.
+
+    Any publishing process of the suite benefits (a reliable sample dropped by the shared-memory
+    transport is resent within 20 ms instead of up to 3 s). No effect if the user already set
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` / ``FASTDDS_DEFAULT_PROFILES_FILE`` or uses another RMW.
+    """
     if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or os.environ.get("FASTDDS_DEFAULT_PROFILES_FILE"):
         return
-    fd, path = tempfile.mkstemp(prefix="track_replay_", suffix=".xml")
-    with os.fdopen(fd, "w") as f:
-        f.write(_FASTDDS_XML)
-    os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = path
+    path = Path(tempfile.gettempdir()) / f"track_twin_fastdds_heartbeat_{os.getuid()}.xml"
+    try:
+        if not path.is_file() or path.read_text() != _FASTDDS_XML:
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(_FASTDDS_XML)
+            os.replace(tmp, path)
+    except OSError:  # no writable temp dir: keep the Fast DDS defaults
+        return
+    os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
 
 
 class Replayer:
@@ -122,7 +134,7 @@ class Replayer:
         self.ack_window = max(1, min(self.depth, ack_window or self.depth // 2))
         all_topics = reader.topics
         if topics is not None:
-            reader._check_topics(topics)  # raises MissingTopicsError naming what is missing
+            reader.check_topics(topics)  # raises MissingTopicsError naming what is missing
         selected = list(topics) if topics is not None else list(all_topics)
         has_clock = CLOCK_TOPIC in all_topics and CLOCK_TOPIC in selected
         if clock == "auto":

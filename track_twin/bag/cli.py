@@ -47,9 +47,12 @@ def cmd_info(args: argparse.Namespace) -> int:
             for t in topics.values():
                 rel = ",".join(sorted({q.get("reliability", "?") for q in t.qos_profiles})) or "-"
                 print(f"  {t.name:32s} {t.type_name:38s} {t.message_count:9d}  {rel}")
-            for p in r.problems:
+            problems = list(r.problems)
+            if Path(args.bag).is_dir() and not (Path(args.bag) / "metadata.yaml").is_file():
+                problems.append(f"{args.bag}: no metadata.yaml (rosbag2 tools need it; repair writes it)")
+            for p in problems:
                 print(f"track-twin bag: warning: {p}", file=sys.stderr)
-            return 1 if r.problems else 0
+            return 1 if problems else 0
     except BagError as e:
         print(f"track-twin bag: {e}", file=sys.stderr)
         return 2

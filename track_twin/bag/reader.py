@@ -236,7 +236,7 @@ class BagReader:
 
         Raises MissingTopicsError if a named topic is not in the bag.
         """
-        wanted = self._check_topics(topics)
+        wanted = self.check_topics(topics)
         for f in self._files:
             for m in self._iter_file(f, wanted):
                 ch = f.layout.channels.get(m.channel_id)
@@ -277,7 +277,8 @@ class BagReader:
             self._codec.add_msgdef(type_name, text)
         return self._codec
 
-    def _check_topics(self, topics: Iterable[str] | None) -> set[str] | None:
+    def check_topics(self, topics: Iterable[str] | None) -> set[str] | None:
+        """The set of ``topics`` (None stays None); MissingTopicsError names any not in the bag."""
         if topics is None:
             return None
         wanted = set(topics)

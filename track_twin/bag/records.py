@@ -22,7 +22,7 @@ OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_MESSAGE_IN
 OP_CHUNK_INDEX, OP_ATTACHMENT, OP_ATTACHMENT_INDEX, OP_STATISTICS, OP_METADATA = 8, 9, 10, 11, 12
 OP_METADATA_INDEX, OP_SUMMARY_OFFSET, OP_DATA_END = 13, 14, 15
 FOOTER_SIZE = 1 + 8 + 20  # opcode, length, summary_start, summary_offset_start, summary_crc
-MAX_CHUNK_BYTES = 1 << 30  # refuse to inflate a chunk to more than 1 GiB (a damaged size field)
+MAX_CHUNK_BYTES = 1 << 28  # refuse to inflate a chunk to more than 256 MiB (a damaged size field)
 
 _U16 = struct.Struct("<H")
 _U32 = struct.Struct("<I")

@@ -21,6 +21,7 @@ from pathlib import Path
 import yaml
 
 from track_twin.bag.errors import BagError
+from track_twin.bag.metadata import read_metadata_yaml, write_metadata_yaml
 from track_twin.bag.reader import BagReader
 from track_twin.bag.writer import BagWriter
 
@@ -44,7 +45,8 @@ class RepairReport:
     def summary(self) -> str:
         """One line for the command line."""
         if self.intact:
-            return f"{self.path}: intact, {self.messages_recovered} messages; nothing to repair"
+            extra = "; metadata.yaml rewritten" if self.problems else ""
+            return f"{self.path}: intact, {self.messages_recovered} messages; nothing to repair{extra}"
         why = []
         if self.chunks_damaged:
             why.append(f"{self.chunks_damaged} damaged chunk{'s' if self.chunks_damaged != 1 else ''}")
@@ -119,10 +121,11 @@ def repair(path: str | os.PathLike[str], output: str | os.PathLike[str] | None =
         report.intact = not report.problems and not force
         if report.intact and output is None:
             shutil.rmtree(out_dir, ignore_errors=True)
-            if src.is_dir() and not (src / "metadata.yaml").is_file():
-                from track_twin.bag.metadata import write_metadata_yaml
-
-                write_metadata_yaml(src, writer.info() | {"relative_file_paths": [p.name for p in reader.files]})
+            if src.is_dir() and not _metadata_ok(src, reader.files):
+                info = writer.info()
+                info["relative_file_paths"] = [p.name for p in reader.files]
+                write_metadata_yaml(src, info)
+                report.problems.append(f"{src}: metadata.yaml was missing or unreadable; rewritten")
             return report
     if output is not None:
         report.output = Path(output)
@@ -143,6 +146,14 @@ def repair(path: str | os.PathLike[str], output: str | os.PathLike[str] | None =
                        f"({e.strerror or e})") from None
     report.output = src
     return report
+
+
+def _metadata_ok(bag_dir: Path, files: list[Path]) -> bool:
+    try:
+        info = read_metadata_yaml(bag_dir)
+    except BagError:
+        return False
+    return sorted(str(p) for p in info["relative_file_paths"]) == sorted(p.name for p in files)
 
 
 def _declare(reader: BagReader, writer: BagWriter, topic: str) -> None:
