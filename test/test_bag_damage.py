@@ -29,8 +29,8 @@ from track_twin.bag import (
     encode,
     repair,
 )
-from track_twin.bag.records import scan
 from track_twin.bag.samples import sample
+from track_twin.bag.scan import scan
 
 TOPICS = ("/clock", "/track/body_states", "/track/link_stress")
 TYPES = {"/clock": "rosgraph_msgs/msg/Clock", "/track/body_states": "track_msgs/msg/BodyStates",

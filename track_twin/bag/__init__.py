@@ -8,7 +8,8 @@ Module map::
     topics    the suite's topic table (types, publisher QoS)
     cdr       exact CDR bytes without DDS (encode), decoding from embedded schemas (Codec)
     metadata  rosbag2 metadata.yaml / serialized_metadata (version 9)
-    records   damage-tolerant low-level MCAP parsing
+    records   MCAP records, bounds-checked parsing, chunk decompression and CRC
+    scan      finding the records of a whole (possibly damaged) file
     writer    BagWriter
     reader    BagReader, BagMessage
     repair    repair() -> RepairReport

@@ -42,8 +42,8 @@ from track_twin.bag.records import (
     chunk_records,
     iter_chunk,
     loose_message,
-    scan,
 )
+from track_twin.bag.scan import scan
 
 
 class BagMessage(NamedTuple):
