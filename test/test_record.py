@@ -202,3 +202,38 @@ def test_record_cli_errors_are_one_line(tmp_path):
                        capture_output=True, text=True, timeout=60, env=dict(os.environ))
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert p.stderr.strip().count("\n") == 0 and "not empty" in p.stderr
+
+
+def test_publishers_vanishing_mid_run_still_gives_a_finalised_bag(node, tmp_path):
+    """The divergence case: the sim publishes an ERROR diagnostic and stops (its publishers go
+    away); the recorder keeps what it got and finalises on SIGINT from the launcher."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    bag = tmp_path / "diverged"
+    proc = start_recorder(bag, "--topics", "/diagnostics", "/track/body_states")
+    pubs = {}
+    try:
+        pubs = make_publishers(node, ["/diagnostics", "/track/body_states"])
+        wait_matched(pubs, proc)
+        for step in range(20):
+            pubs["/track/body_states"].publish(sample("/track/body_states", step))
+        err = sample("/diagnostics", 20)
+        err.status[0].level, err.status[0].message = DiagnosticStatus.ERROR, "SimulationDiverged: step 20"
+        pubs["/diagnostics"].publish(err)
+        for p in pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=10))
+            node.destroy_publisher(p)
+        pubs = {}
+        time.sleep(0.5)  # the recorder outlives its publishers
+        assert proc.poll() is None
+        rc, out, errout = stop(proc, signal.SIGINT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for p in pubs.values():
+            node.destroy_publisher(p)
+    assert rc == 0, errout
+    with BagReader(bag, strict=True) as r:
+        assert r.finalised and r.topics["/track/body_states"].message_count == 20
+        (diag,) = [r.decode(m) for m in r.messages(["/diagnostics"])]
+        assert diag.status[0].level == 2 and "Diverged" in diag.status[0].message  # ERROR (a byte in rclpy)
