@@ -112,16 +112,19 @@ def test_records_every_suite_type_and_finalises_on_signal(node, tmp_path, sig):
 def test_sigkill_loses_at_most_the_open_chunk(node, tmp_path):
     bag = tmp_path / "killed"
     chunk = 64 * 1024
-    proc = start_recorder(bag, "--topics", "/track/body_states", "/track/link_stress",
-                          "--chunk-size", str(chunk), "--flush-interval", "1000")
+    # own topic names: a killed reader stays matched for its DDS lease (20 s) and would slow
+    # later tests' acknowledgement waits on the suite topics
+    names = {"/killtest/body_states": "/track/body_states", "/killtest/link_stress": "/track/link_stress"}
+    proc = start_recorder(bag, "--topics", *names, "--chunk-size", str(chunk), "--flush-interval", "1000")
     pubs = {}
     try:
-        pubs = make_publishers(node, ["/track/body_states", "/track/link_stress"])
+        pubs = {t: node.create_publisher(import_message(SUITE_TOPICS[s].type_name), t,
+                                         bag_qos.to_rclpy(SUITE_TOPICS[s].qos)) for t, s in names.items()}
         wait_matched(pubs, proc)
         sent = []
         for step in range(150):
             for t, p in pubs.items():
-                m = sample(t, step)
+                m = sample(names[t], step)
                 p.publish(m)
                 sent.append((t, encode(m)))
             time.sleep(0.002)
@@ -210,13 +213,13 @@ def test_publishers_vanishing_mid_run_still_gives_a_finalised_bag(node, tmp_path
     from diagnostic_msgs.msg import DiagnosticStatus
 
     bag = tmp_path / "diverged"
-    proc = start_recorder(bag, "--topics", "/diagnostics", "/track/body_states")
+    proc = start_recorder(bag, "--topics", "/diagnostics", "/track/contacts")
     pubs = {}
     try:
-        pubs = make_publishers(node, ["/diagnostics", "/track/body_states"])
+        pubs = make_publishers(node, ["/diagnostics", "/track/contacts"])
         wait_matched(pubs, proc)
         for step in range(20):
-            pubs["/track/body_states"].publish(sample("/track/body_states", step))
+            pubs["/track/contacts"].publish(sample("/track/contacts", step))
         err = sample("/diagnostics", 20)
         err.status[0].level, err.status[0].message = DiagnosticStatus.ERROR, "SimulationDiverged: step 20"
         pubs["/diagnostics"].publish(err)
@@ -234,6 +237,6 @@ def test_publishers_vanishing_mid_run_still_gives_a_finalised_bag(node, tmp_path
             node.destroy_publisher(p)
     assert rc == 0, errout
     with BagReader(bag, strict=True) as r:
-        assert r.finalised and r.topics["/track/body_states"].message_count == 20
+        assert r.finalised and r.topics["/track/contacts"].message_count == 20
         (diag,) = [r.decode(m) for m in r.messages(["/diagnostics"])]
         assert diag.status[0].level == 2 and "Diverged" in diag.status[0].message  # ERROR (a byte in rclpy)

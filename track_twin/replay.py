@@ -264,10 +264,13 @@ class Replayer:
         from rclpy.duration import Duration
 
         for pub in self._pending:
-            if not pub.wait_for_all_acked(Duration(nanoseconds=int(timeout * 1e9))):
+            # after one timeout (a killed subscriber stays matched until its DDS lease expires)
+            # wait at most 1 s per window, so playback goes on at a bounded pace
+            wait = timeout if not self._ack_timeouts else min(timeout, 1.0)
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(wait * 1e9))):
                 self._ack_timeouts += 1
                 if self._ack_timeouts == 1:
-                    self._log(f"warning: a subscriber of {pub.topic_name} did not acknowledge within {timeout:.0f} s "
+                    self._log(f"warning: a subscriber of {pub.topic_name} did not acknowledge within {wait:.0f} s "
                               "(gone or stalled?); continuing")
         self._pending.clear()
         self._since_ack = 0
