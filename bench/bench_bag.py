@@ -241,9 +241,9 @@ def main() -> int:
 
         import rclpy
 
-        from track_twin.replay import use_short_heartbeat
+        from track_twin.dds import use_short_heartbeat
 
-        use_short_heartbeat()  # this process publishes: 20 ms writer heartbeat (see track_twin.replay)
+        use_short_heartbeat()  # this process publishes: 20 ms writer heartbeat (see track_twin.dds)
         rclpy.init()
         node = rclpy.create_node("bench_bag")
         try:

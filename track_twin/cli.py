@@ -71,11 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_check_config)
     s = sub.add_parser("demo", help="the main job on the default config")
     s.set_defaults(func=_cmd_demo, vehicle=str(default_config("vehicle.yaml")), suite=None, link=None, brief=False)
+    from track_twin.bag.cli import add_bag_commands
     from track_twin.launch import add_up_command
     from track_twin.simulate import add_simulate_command
 
     add_up_command(sub)
     add_simulate_command(sub)
+    add_bag_commands(sub)
     return p
 
 

@@ -66,6 +66,9 @@ def run_node(make: Callable[[list[str], argparse.Namespace], int], argv: Sequenc
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, _term)
+    from track_twin.dds import use_short_heartbeat
+
+    use_short_heartbeat()
     try:
         return int(make(ros, own) or EXIT_OK)
     except ConfigError as e:

@@ -28,12 +28,10 @@
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import signal
 import struct
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Sequence
@@ -43,21 +41,13 @@ from typing import Any
 from track_twin.bag import qos as qos_mod
 from track_twin.bag.errors import BagError
 from track_twin.bag.reader import BagReader
+from track_twin.dds import use_short_heartbeat
 from track_twin.record import import_message
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 _HEADER_FIRST = re.compile(r"^\s*(?:std_msgs/(?:msg/)?)?Header\s+\w+\s*$")
 _STAMP = struct.Struct("<iI")
-_FASTDDS_XML = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <publisher profile_name="track_replay_writer" is_default_profile="true">
-    <times><heartbeatPeriod><sec>0</sec><nanosec>20000000</nanosec></heartbeatPeriod></times>
-  </publisher>
-</profiles>
-"""
-
-
 def header_first(msgdef: str) -> bool:
     """True if the first field of a ``ros2msg`` definition is a ``std_msgs/Header``."""
     for line in msgdef.splitlines():
@@ -83,26 +73,6 @@ def stamp_ns(raw: bytes) -> int | None:
 def clock_bytes(ns: int) -> bytes:
     """CDR of a ``rosgraph_msgs/Clock`` at ``ns`` (exactly what DDS would carry)."""
     return b"\x00\x01\x00\x00" + _STAMP.pack(ns // 1_000_000_000, ns % 1_000_000_000)
-
-
-def use_short_heartbeat() -> None:
-    """Point Fast DDS at a default writer profile with a 20 ms heartbeat; call before rclpy.init.
-
-    Any publishing process of the suite benefits (a reliable sample dropped by the shared-memory
-    transport is resent within 20 ms instead of up to 3 s). No effect if the user already set
-    ``FASTRTPS_DEFAULT_PROFILES_FILE`` / ``FASTDDS_DEFAULT_PROFILES_FILE`` or uses another RMW.
-    """
-    if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or os.environ.get("FASTDDS_DEFAULT_PROFILES_FILE"):
-        return
-    path = Path(tempfile.gettempdir()) / f"track_twin_fastdds_heartbeat_{os.getuid()}.xml"
-    try:
-        if not path.is_file() or path.read_text() != _FASTDDS_XML:
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(_FASTDDS_XML)
-            os.replace(tmp, path)
-    except OSError:  # no writable temp dir: keep the Fast DDS defaults
-        return
-    os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
 
 
 class Replayer:

@@ -4,15 +4,17 @@ Plain data (importable without rclpy): the nodes, the recorder, the replay tool,
 ``simulate`` path and the bag's ``offered_qos_profiles`` metadata all read this table, so a topic's
 QoS is stated once. :func:`qos_profile` turns an entry into an ``rclpy.qos.QoSProfile``.
 
-QoS choices (all volatile durability, keep-last history):
+QoS choices (all reliable, volatile, keep-last; measured by the bag work, see track_twin/bag/topics.py):
 
-* state streams (``/track/body_states``, ``/track/contacts``, ``/track/joint_forces``,
-  ``/track/link_stress``): reliable, depth 200 — the stress node and the recorder must lose nothing;
-  200 samples absorb 0.2-0.4 s of a stalled subscriber at 500-1000 Hz.
-* ``/clock``: reliable, depth 10; compatible with rclpy's best-effort clock subscription.
-* ``/joint_states``, ``/diagnostics``, ``/track/cmd_sprocket_speed``: reliable, depth 10 (the ROS
-  defaults for these topics).
-* ``/track/markers``: reliable, depth 2, throttled by the publisher (RViz-style consumers want the latest).
+* ``/clock``, the state streams (``/track/body_states``, ``/track/contacts``,
+  ``/track/joint_forces``, ``/track/link_stress``) and ``/joint_states``: depth 1000 (1 s at
+  1 kHz). A reliable writer can resend a sample only while it is in its history; Fast DDS's
+  shared-memory transport drops samples under bursts and its default heartbeat is 3 s, so with
+  depth 10 at 1 kHz /clock lost 8 of 5000 samples. Every suite process also shortens the writer
+  heartbeat to 20 ms (:func:`track_twin.dds.use_short_heartbeat`). rclpy's best-effort /clock
+  subscription matches a reliable publisher.
+* ``/track/markers`` (throttled, large) and ``/diagnostics``: depth 100.
+* ``/track/cmd_sprocket_speed`` (input): depth 10.
 """
 
 from __future__ import annotations
@@ -30,21 +32,22 @@ class Topic:
     doc: str = ""
 
 
-STATE_DEPTH = 200
+STATE_DEPTH = 1000
 
 TOPICS: tuple[Topic, ...] = (
-    Topic("/clock", "rosgraph_msgs/msg/Clock", True, 10, "sim", "sim time"),
+    Topic("/clock", "rosgraph_msgs/msg/Clock", True, STATE_DEPTH, "sim", "sim time"),
     Topic("/track/body_states", "track_msgs/msg/BodyStates", True, STATE_DEPTH, "sim",
           "planar state of all 54 bodies"),
     Topic("/track/contacts", "track_msgs/msg/ContactForces", True, STATE_DEPTH, "sim", "active contact points"),
     Topic("/track/joint_forces", "track_msgs/msg/JointForces", True, STATE_DEPTH, "sim",
           "revolute joint reactions"),
-    Topic("/joint_states", "sensor_msgs/msg/JointState", True, 10, "sim",
+    Topic("/joint_states", "sensor_msgs/msg/JointState", True, STATE_DEPTH, "sim",
           "wheel and pin relative angles and rates"),
-    Topic("/track/markers", "visualization_msgs/msg/MarkerArray", True, 2, "sim", "links, wheels, ground, contacts"),
+    Topic("/track/markers", "visualization_msgs/msg/MarkerArray", True, 100, "sim",
+          "links, wheels, ground, contacts"),
     Topic("/track/link_stress", "track_msgs/msg/LinkStress", True, STATE_DEPTH, "stress",
           "stresses at monitored elements"),
-    Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", True, 10, "every node", "health"),
+    Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", True, 100, "every node", "health"),
     Topic("/track/cmd_sprocket_speed", "std_msgs/msg/Float64", True, 10, "external", "sprocket speed command, rad/s"),
 )
 
@@ -62,16 +65,12 @@ def topic(name: str) -> Topic:
 
 
 def qos_profile(name_or_topic: str | Topic):
-    """The rclpy QoSProfile of a suite topic."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    """The rclpy QoSProfile of a suite topic (from the same profile the bags store)."""
+    from track_twin.bag import qos as bag_qos
+    from track_twin.bag.topics import qos_for
 
-    t = topic(name_or_topic) if isinstance(name_or_topic, str) else name_or_topic
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=t.depth,
-        reliability=ReliabilityPolicy.RELIABLE if t.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.VOLATILE,
-    )
+    name = name_or_topic if isinstance(name_or_topic, str) else name_or_topic.name
+    return bag_qos.to_rclpy(qos_for(topic(name).name))
 
 
 def message_class(type_name: str):

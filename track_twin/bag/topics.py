@@ -12,7 +12,7 @@ Why so deep: a reliable writer can only resend a sample while it is still in its
 transport drops samples under bursts; with keep_last 10 at 1 kHz a dropped /clock sample was
 overwritten before it could be resent (measured: 8 of 5000 lost). Depth 1000 covers 1 s; for
 lossless recording at 1 kHz also shorten the writer heartbeat
-(:func:`track_twin.replay.use_short_heartbeat`, 20 ms), as track-replay does.
+(:func:`track_twin.dds.use_short_heartbeat`, 20 ms), as every suite process does.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from track_twin.bag import qos
+from track_twin.topics import TOPICS
 
 
 @dataclass(frozen=True)
@@ -31,21 +32,12 @@ class TopicSpec:
     qos: dict = field(default_factory=qos.profile, compare=False)
 
 
-def _state(name: str, type_name: str) -> TopicSpec:
-    return TopicSpec(name, type_name, qos.profile(depth=1000))
-
-
-SUITE_TOPICS: dict[str, TopicSpec] = {t.name: t for t in (
-    _state("/clock", "rosgraph_msgs/msg/Clock"),
-    _state("/track/body_states", "track_msgs/msg/BodyStates"),
-    _state("/track/contacts", "track_msgs/msg/ContactForces"),
-    _state("/track/joint_forces", "track_msgs/msg/JointForces"),
-    _state("/joint_states", "sensor_msgs/msg/JointState"),
-    TopicSpec("/track/markers", "visualization_msgs/msg/MarkerArray", qos.profile(depth=100)),
-    _state("/track/link_stress", "track_msgs/msg/LinkStress"),
-    TopicSpec("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", qos.profile(depth=100)),
-    TopicSpec("/track/cmd_sprocket_speed", "std_msgs/msg/Float64", qos.profile(depth=10)),
-)}
+SUITE_TOPICS: dict[str, TopicSpec] = {
+    t.name: TopicSpec(t.name, t.type_name, qos.profile(depth=t.depth,
+                                                       reliability="reliable" if t.reliable else "best_effort"))
+    for t in TOPICS
+}
+"""Built from the one topic table, :data:`track_twin.topics.TOPICS` (names, types, depths)."""
 
 
 def qos_for(topic: str) -> dict:
