@@ -15,12 +15,15 @@ simulation:
   pin_damping: {value: 20.0, unit: N m s/rad, source: "assumed: damps the upper span's 4-8 Hz string mode; 100 chattered (lessons-sim)"}
   max_penetration: {value: 0.05, unit: m, source: "assumed: 50 mm is ~80x the static roller penetration; deeper means the step diverged"}
   max_speed: {value: 50.0, unit: m/s, source: "assumed: 40x the track speed; faster means the step diverged"}
+  projection_tolerance: {value: 1.0e-12, unit: m, source: "assumed: 1e4 x below the required pin gap 1e-8 m; one or two Newton iterations reach it"}
+  projection_iterations: {value: 10, unit: "-", source: "assumed: the quasi-Newton projection gains ~3 digits per iteration; 10 unconverged means divergence"}
 
 drive:
   sprocket_speed: {value: 4.0, unit: rad/s, source: "assumed: 1.17 m/s = 4.2 km/h, an excavator's high travel speed range (paper does not give speed)"}
-  ramp_time: {value: 1.0, unit: s, source: "assumed: smooth (cosine) ramp, gentle against chain whip"}
-  max_acceleration: {value: 6.0, unit: rad/s^2, source: "assumed: about pi/2 x the ramp's mean acceleration, the cosine ramp's peak"}
-  drawbar_force: {value: 5000.0, unit: N, source: "assumed: rolling resistance ~5 % of the side's weight, resisting travel"}
+  ramp_time: {value: 3.0, unit: s, source: "assumed: cosine ramp, peak 0.62 m/s^2 of travel: within the friction budget mu g = 0.98 m/s^2 less the drawbar (a 1 s ramp needs 1.8 m/s^2 and the track slipped 0.2-0.7 m/s)"}
+  max_acceleration: {value: 2.0, unit: rad/s^2, source: "assumed: 0.59 m/s^2 of travel, ~70 % of what mu = 0.1 ground friction can give the vehicle (0.84 m/s^2 with the drawbar); about the cosine ramp's peak"}
+  drawbar_force: {value: 1500.0, unit: N, source: "assumed: rolling resistance ~1.4 % of the side's weight (hard flat road); with the paper's mu = 0.1 the friction budget is only ~10.5 kN: 5 kN made the track creep 3 % (speed ratio 0.957)"}
+  drawbar_speed_scale: {value: 0.2, unit: rad/s, source: "assumed: regularises the drawbar sign; 5 % of the drive speed, full force above ~1 rad/s"}
 
 chassis:
   mass: {value: 9500.0, unit: kg, source: "assumed: half of a ~21 t excavator less its track chain and wheels (modelled per side)"}
@@ -49,7 +52,7 @@ sprocket:
   inertia: {value: 7.0, unit: kg m^2, source: "assumed: m r^2 / 2 with r = 0.3 m"}
   flank_angle: {value: 20.0, unit: deg, source: "assumed: a 20 deg, 40 mm flank never skipped in lessons-sim"}
   flank_height: {value: 0.040, unit: m, source: "assumed: see flank_angle"}
-  seat_clearance: {value: 0.001, unit: m, source: "assumed: 1 mm between seat and bushing"}
+  seat_clearance: {value: 0.001, unit: m, source: "assumed: 1 mm between each flank and a seated bushing (the seat touches a bushing at the seat radius)"}
 
 idler:
   position: {value: [1.34, -0.40], unit: m, source: "assumed: front idler level with the sprocket; x is solved for exact chain closure"}
@@ -80,3 +83,4 @@ contact:
   ground_damping: {value: 6.1e3, unit: N s/m, source: "seed: text reads '6.1 x 101' (exponent garbled); read as 6.1e3: 6.1e1 would leave a link on the ground almost undamped (ratio 0.01)"}
   friction: {value: 0.1, unit: "-", source: seed}
   friction_slip_speed: {value: 0.01, unit: m/s, source: "assumed: regularised Coulomb mu v / sqrt(v^2 + eps^2), eps = 0.01 m/s worked (lessons-sim)"}
+  search_margin: {value: 0.01, unit: m, source: "assumed: contact candidates within 10 mm of a bounding circle get the exact test (a link moves < 1 mm per step)"}

@@ -1,1 +1,20 @@
-"""track_sim: planar multibody dynamics of the tracked vehicle (the paper, sections 2-5). No rclpy."""
+"""track_sim: planar multibody dynamics of the tracked vehicle (the paper, sections 2-5). No rclpy.
+
+    from track_sim import Vehicle, Simulator, SimulationDiverged, Snapshot
+    veh = Vehicle.from_yaml("config/vehicle.yaml")
+    sim = Simulator(veh)
+    for snap in sim.run(duration=4.0, every=10, settle=True):
+        snap.bodies["x"], snap.contacts["fy"], snap.joints["fx_local"], ...
+
+Modules, one idea each: ``assembly`` (exact wrap, closure), ``model`` (flat arrays, parameter
+layout), ``joints`` (constraints, Jacobian), ``banded`` (structured solve), ``contact`` (sprocket
+teeth, treads, ground), ``dynamics`` (EOM, RATTLE step, drive), ``system`` (state + kernels),
+``vehicle`` (config -> model), ``simulator`` (settle, drive, runs, snapshots), ``analysis``
+(tensions, spans, engagement), ``errors``.
+"""
+
+from track_sim.errors import ConfigError, SimulationDiverged
+from track_sim.simulator import Simulator, Snapshot
+from track_sim.vehicle import Vehicle
+
+__all__ = ["Vehicle", "Simulator", "Snapshot", "SimulationDiverged", "ConfigError"]

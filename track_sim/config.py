@@ -43,6 +43,10 @@ VEHICLE_SCHEMA = {
                              doc="rotational damping of each chain pin (relative rotation rate)"),
         "max_penetration": Param(float, "m", gt=0.0, le=0.5, doc="a contact deeper than this diverged"),
         "max_speed": Param(float, "m/s", gt=0.0, le=1.0e3, doc="a body faster than this diverged"),
+        "projection_tolerance": Param(float, "m", gt=0.0, le=1.0e-6,
+                                      doc="position projection: iterate until every constraint |C| < this"),
+        "projection_iterations": Param(int, "-", ge=1, le=100,
+                                       doc="position projection: more Newton iterations than this diverged"),
     },
     "drive": {
         "sprocket_speed": Param(float, "rad/s", ge=0.0, le=50.0,
@@ -51,6 +55,9 @@ VEHICLE_SCHEMA = {
         "max_acceleration": Param(float, "rad/s^2", gt=0.0, le=1.0e3,
                                   doc="bound on the sprocket acceleration when following commands"),
         "drawbar_force": Param(float, "N", ge=0.0, le=1.0e6, doc="resisting force on the chassis while driving"),
+        "drawbar_speed_scale": Param(float, "rad/s", gt=0.0, le=10.0,
+                                     doc="drawbar = -F w / sqrt(w^2 + scale^2) of the drive speed w: "
+                                         "zero at rest, full when driving"),
     },
     "chassis": {
         "mass": Param(float, "kg", gt=0.0, le=1.0e6),
@@ -79,7 +86,8 @@ VEHICLE_SCHEMA = {
         "inertia": Param(float, "kg m^2", gt=0.0, le=1.0e5),
         "flank_angle": Param(float, "deg", ge=0.0, lt=80.0, doc="flank inclination from the radial direction"),
         "flank_height": Param(float, "m", gt=0.0, le=0.5, doc="radial height of the flanks above the seat"),
-        "seat_clearance": Param(float, "m", ge=0.0, le=0.05, doc="seat radius minus bushing radius"),
+        "seat_clearance": Param(float, "m", ge=0.0, le=0.05,
+                                doc="gap between each flank and a bushing seated at the seat radius"),
     },
     "idler": {
         "position": Param(list, "m", length=2, ge=-20.0, le=20.0,
@@ -113,6 +121,8 @@ VEHICLE_SCHEMA = {
         "friction": Param(float, "-", ge=0.0, le=2.0, doc="Coulomb coefficient, ground"),
         "friction_slip_speed": Param(float, "m/s", gt=0.0, le=10.0,
                                      doc="regularisation: mu v / sqrt(v^2 + eps^2)"),
+        "search_margin": Param(float, "m", ge=0.0, le=1.0,
+                               doc="candidate detection: bounding circles grown by this before exact tests"),
     },
 }
 

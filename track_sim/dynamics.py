@@ -1,0 +1,352 @@
+"""Equations of motion and the time step (paper eqs. 7-11), compiled with numba.
+
+Augmented form, centroidal body frames (diagonal mass ``M``)::
+
+    M q'' + Cq^T lambda = Qe          Qe: gravity, contacts, pin damping, drawbar
+    Cq q''              = Qd          (eq. 10)
+
+solved by the structured Schur complement ``S = Cq M^-1 Cq^T`` (:mod:`track_sim.banded`):
+``S lambda = Cq M^-1 Qe - Qd``, ``q'' = M^-1 (Qe - Cq^T lambda)``.
+
+**Integrator: RATTLE** (velocity Verlet for holonomic constraints; second order, symplectic and
+exactly on the constraint manifold for conservative forces). One step h from (q, v, a), where
+``a`` is the index-1 acceleration consistent with (q, v)::
+
+    v_h  = v + h/2 a
+    q1   = q + h v_h - M^-1 Cq(q)^T mu      Newton on mu until |C(q1, t+h)| < tol
+    v_h  = (q1 - q) / h                     (exact RATTLE half-step velocity)
+    v1   = v_h + h/2 M^-1 Qe(q1, v*) - M^-1 Cq(q1)^T nu     with Cq(q1) v1 = -C_t exactly
+    a1   = index-1 accelerations at (q1, v1)                (eq. 11; reported, used next step)
+
+The position projection (constraint stabilisation) is a quasi-Newton iteration on ``C(q) = 0``
+along the RATTLE direction ``M^-1 Cq(q)^T`` with the factor of ``S(q)`` from the previous step; it
+converges by ~1e-3 per iteration, to ``tol`` (default 1e-13 m) in one or two. The velocity
+projection is exact (one linear solve). Velocity-dependent forces (contact damping, friction, pin
+damping) inside the step use the predictor ``v* = v_h + h/2 a``. Accelerations, multipliers and
+contact forces stored after the step are those of (q1, v1): one consistent instant, so that
+``m a = sum of forces`` holds per body to solver precision.
+
+Divergence (status codes ``S_*``) stops the kernel at the offending step: NaN, a penetration
+beyond ``max_penetration``, a speed beyond ``max_speed``, a projection that does not converge, a
+singular ``S``, or too many contacts.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from track_sim import banded, contact, joints
+from track_sim.model import (
+    D_ACC,
+    D_AMAX,
+    D_CMD,
+    D_MODE,
+    D_OMEGA,
+    D_PHI,
+    D_RAMP,
+    D_REL0,
+    D_T0,
+    D_W0,
+    K_SEAT,
+    P_CHASSIS_BODY,
+    P_CONTACTS,
+    P_DRAWBAR,
+    P_DRAWEPS,
+    P_GRAVITY,
+    P_INV0,
+    P_MAXIT,
+    P_MAXPEN,
+    P_MAXSPEED,
+    P_TEETH,
+    P_TOL,
+)
+
+S_OK, S_NAN, S_PENETRATION, S_SPEED, S_PROJECTION, S_SINGULAR, S_OVERFLOW = range(7)
+STATUS_NAMES = ("ok", "nan", "penetration", "speed", "constraint projection", "singular constraints",
+                "contact buffer overflow")
+
+# integer counters: step, status, status body, status partner, skip count, first skip step,
+# first skip body, projection iterations (total), max iterations in one step
+I_STEP, I_STATUS, I_BODY, I_PARTNER, I_SKIPS, I_SKIP_STEP, I_SKIP_BODY, I_ITERS, I_MAXITERS = range(9)
+N_COUNTERS = 9
+# float scalars: time, dt, status value, max constraint violation after projection (this run)
+F_T, F_DT, F_VALUE, F_MAXVIOL = range(4)
+N_SCALARS = 4
+
+
+@njit(cache=True)
+def drive_set_time(drive, t):
+    """Profile mode: phi, omega, acc of the cosine ramp ``omega = w0 (1 - cos(pi tau / T)) / 2``."""
+    tau = t - drive[D_T0]
+    w0, T = drive[D_W0], drive[D_RAMP]
+    if tau <= 0.0:
+        drive[D_PHI], drive[D_OMEGA], drive[D_ACC] = 0.0, 0.0, 0.0
+    elif tau < T:
+        drive[D_PHI] = 0.5 * w0 * (tau - T / math.pi * math.sin(math.pi * tau / T))
+        drive[D_OMEGA] = 0.5 * w0 * (1.0 - math.cos(math.pi * tau / T))
+        drive[D_ACC] = 0.5 * w0 * math.pi / T * math.sin(math.pi * tau / T)
+    else:
+        drive[D_PHI] = 0.5 * w0 * T + w0 * (tau - T)
+        drive[D_OMEGA] = w0
+        drive[D_ACC] = 0.0
+
+
+@njit(cache=True)
+def drive_command_acc(drive, h):
+    """Command mode: the acceleration for the next step, bounded by a_max, landing exactly on the
+    commanded speed."""
+    need = (drive[D_CMD] - drive[D_OMEGA]) / h
+    amax = drive[D_AMAX]
+    return min(max(need, -amax), amax)
+
+
+@njit(cache=True)
+def drive_advance(drive, t1, h):
+    mode = int(drive[D_MODE])
+    if mode == 1:
+        drive_set_time(drive, t1)
+    elif mode == 2:
+        acc = drive[D_ACC]
+        drive[D_PHI] += drive[D_OMEGA] * h + 0.5 * acc * h * h
+        drive[D_OMEGA] += acc * h
+        drive[D_ACC] = drive_command_acc(drive, h)
+    else:
+        drive[D_OMEGA] = 0.0
+        drive[D_ACC] = 0.0
+
+
+@njit(cache=True)
+def drive_targets(drive, nd, tau, tau_d, tau_dd):
+    """Driver 0 is the sprocket: ``theta_3 - theta_2 = rel0 - phi`` (forward = clockwise)."""
+    if nd > 0:
+        tau[0] = drive[D_REL0] - drive[D_PHI]
+        tau_d[0] = -drive[D_OMEGA]
+        tau_dd[0] = -drive[D_ACC]
+
+
+@njit(cache=True)
+def applied_forces(q, v, m, jb, jdamp, par, drive, ncont, cf, ci, Q):
+    """Qe: gravity, contact forces (geometry already collected), pin damping, drawbar."""
+    Q[:, :] = 0.0
+    grav = par[P_GRAVITY]
+    for b in range(m.shape[0]):
+        Q[b, 1] -= m[b] * grav
+    if ncont > 0:
+        contact.forces(v, ncont, par, cf, ci, Q)
+    for k in range(jb.shape[0]):
+        c = jdamp[k]
+        if c > 0.0:
+            i, j = jb[k, 0], jb[k, 1]
+            tq = c * (v[j, 2] - v[i, 2])
+            Q[i, 2] += tq
+            Q[j, 2] -= tq
+    ch = int(par[P_CHASSIS_BODY])
+    if ch >= 0 and par[P_DRAWBAR] > 0.0:
+        w = drive[D_OMEGA]
+        e = par[P_DRAWEPS]
+        Q[ch, 0] -= par[P_DRAWBAR] * w / math.sqrt(w * w + e * e)
+
+
+@njit(cache=True)
+def accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
+                  rhs, tmp):
+    """Index-1 solve at (q, v) with S already factored in ``band``: lam, a (eq. 11)."""
+    for b in range(W.shape[0]):
+        tmp[b, 0] = W[b, 0] * Q[b, 0]
+        tmp[b, 1] = W[b, 1] * Q[b, 1]
+        tmp[b, 2] = W[b, 2] * Q[b, 2]
+    joints.jac_times(g, ent_row, ent_body, tmp, lam)
+    joints.accel_rhs(q, v, jb, ju, jrow, db, drow, tau_dd, rhs)
+    for r in range(lam.shape[0]):
+        lam[r] -= rhs[r]
+    banded.solve(band, groups, lam)
+    joints.jac_t_times(g, ent_row, ent_body, lam, tmp)
+    for b in range(W.shape[0]):
+        a[b, 0] = W[b, 0] * (Q[b, 0] - tmp[b, 0])
+        a[b, 1] = W[b, 1] * (Q[b, 1] - tmp[b, 1])
+        a[b, 2] = W[b, 2] * (Q[b, 2] - tmp[b, 2])
+
+
+@njit(cache=True)
+def _collect(q, par, links, wheels, wheel_r, cf, ci):
+    if par[P_CONTACTS] > 0.5:
+        return contact.collect(q, par, links, wheels, wheel_r, cf, ci)
+    return 0
+
+
+@njit(cache=True)
+def prepare(q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, groups, ent_row, ent_body, body_ptr,
+            body_ent, links, wheels, wheel_r, par, drive, cf, ci, ncont, ints, flts):
+    """Factor S at q and compute the consistent accelerations of (q, v). Returns a status code."""
+    nb = W.shape[0]
+    nd = db.shape[0]
+    nr = lam.shape[0]
+    tau, tau_d, tau_dd = np.zeros(max(nd, 1)), np.zeros(max(nd, 1)), np.zeros(max(nd, 1))
+    drive_targets(drive, nd, tau, tau_d, tau_dd)
+    joints.jacobian_entries(q, jb, ju, db, g)
+    banded.assemble(g, ent_row, body_ptr, body_ent, W, band)
+    bad = banded.factor(band, groups)
+    if bad >= 0:
+        ints[I_STATUS] = S_SINGULAR
+        ints[I_BODY] = bad
+        return S_SINGULAR
+    n = _collect(q, par, links, wheels, wheel_r, cf, ci)
+    if n > cf.shape[0]:
+        ints[I_STATUS] = S_OVERFLOW
+        return S_OVERFLOW
+    ncont[0] = n
+    Q = np.zeros((nb, 3))
+    applied_forces(q, v, m, jb, jdamp, par, drive, n, cf, ci, Q)
+    accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
+                  np.zeros(nr), np.zeros((nb, 3)))
+    return S_OK
+
+
+@njit(cache=True)
+def _check(q, v, par, links, ncont, cf, ci, ints, flts):
+    nb = q.shape[0]
+    for b in range(nb):
+        for k in range(3):
+            if not (math.isfinite(q[b, k]) and math.isfinite(v[b, k])):
+                ints[I_STATUS] = S_NAN
+                ints[I_BODY] = b
+                flts[F_VALUE] = q[b, k] if not math.isfinite(q[b, k]) else v[b, k]
+                return S_NAN
+    vmax = par[P_MAXSPEED]
+    for b in range(nb):
+        sp = math.sqrt(v[b, 0] * v[b, 0] + v[b, 1] * v[b, 1])
+        if sp > vmax:
+            ints[I_STATUS] = S_SPEED
+            ints[I_BODY] = b
+            flts[F_VALUE] = sp
+            return S_SPEED
+    pmax = par[P_MAXPEN]
+    for c in range(ncont):
+        if cf[c, contact.CF_DELTA] > pmax:
+            ints[I_STATUS] = S_PENETRATION
+            ints[I_BODY] = ci[c, 0]
+            ints[I_PARTNER] = ci[c, 1]
+            flts[F_VALUE] = cf[c, contact.CF_DELTA]
+            return S_PENETRATION
+    # engagement invariant: a bushing seated in space s must have (s - 2 (chain index + 1)) % z = inv0
+    if links.shape[0] > 0:
+        z = int(par[P_TEETH])
+        inv0 = int(par[P_INV0])
+        l0 = links[0]
+        for c in range(ncont):
+            if ci[c, 2] == K_SEAT:
+                k = ci[c, 0] - l0
+                if (ci[c, 3] - 2 * (k + 1)) % z != inv0:
+                    if ints[I_SKIPS] == 0:
+                        ints[I_SKIP_STEP] = ints[I_STEP]
+                        ints[I_SKIP_BODY] = ci[c, 0]
+                    ints[I_SKIPS] += 1
+    return S_OK
+
+
+@njit(cache=True)
+def advance(nsteps, q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, groups, ent_row, ent_body,
+            body_ptr, body_ent, links, wheels, wheel_r, par, drive, cf, ci, ncont, ints, flts):
+    """Integrate ``nsteps`` RATTLE steps in place (see module docstring). Returns a status code
+    (``S_OK`` or the divergence that stopped it; ``ints``/``flts`` say where)."""
+    nb = W.shape[0]
+    nd = db.shape[0]
+    nr = lam.shape[0]
+    h = flts[F_DT]
+    tol = par[P_TOL]
+    maxit = int(par[P_MAXIT])
+    q0 = np.empty((nb, 3))
+    vh = np.empty((nb, 3))
+    Q = np.empty((nb, 3))
+    tmp = np.empty((nb, 3))
+    C = np.empty(nr)
+    rhs = np.empty(nr)
+    tau, tau_d, tau_dd = np.zeros(max(nd, 1)), np.zeros(max(nd, 1)), np.zeros(max(nd, 1))
+    for _ in range(nsteps):
+        t1 = flts[F_T] + h
+        for b in range(nb):
+            for k in range(3):
+                q0[b, k] = q[b, k]
+                vh[b, k] = v[b, k] + 0.5 * h * a[b, k]
+                q[b, k] = q[b, k] + h * vh[b, k]
+        drive_advance(drive, t1, h)
+        drive_targets(drive, nd, tau, tau_d, tau_dd)
+        # position projection along M^-1 Cq(q0)^T with the factor of S(q0)
+        converged = False
+        for it in range(maxit + 1):
+            joints.residual(q, jb, ju, jrow, db, drow, tau, C)
+            err = 0.0
+            for r in range(nr):
+                err = max(err, abs(C[r]))
+            if not math.isfinite(err):
+                break
+            if err < tol:
+                converged = True
+                ints[I_ITERS] += it
+                ints[I_MAXITERS] = max(ints[I_MAXITERS], it)
+                flts[F_MAXVIOL] = max(flts[F_MAXVIOL], err)
+                break
+            if it == maxit:
+                break
+            banded.solve(band, groups, C)
+            joints.jac_t_times(g, ent_row, ent_body, C, tmp)
+            for b in range(nb):
+                for k in range(3):
+                    q[b, k] -= W[b, k] * tmp[b, k]
+        flts[F_T] = t1
+        ints[I_STEP] += 1
+        if not converged:
+            st = _check(q, v, par, links, 0, cf, ci, ints, flts)
+            if st != S_OK:
+                return st
+            ints[I_STATUS] = S_PROJECTION
+            ints[I_BODY] = -1
+            flts[F_VALUE] = err
+            return S_PROJECTION
+        for b in range(nb):
+            for k in range(3):
+                vh[b, k] = (q[b, k] - q0[b, k]) / h
+        # new Jacobian and factor at q1
+        joints.jacobian_entries(q, jb, ju, db, g)
+        banded.assemble(g, ent_row, body_ptr, body_ent, W, band)
+        bad = banded.factor(band, groups)
+        if bad >= 0:
+            ints[I_STATUS] = S_SINGULAR
+            ints[I_BODY] = bad
+            return S_SINGULAR
+        n = _collect(q, par, links, wheels, wheel_r, cf, ci)
+        if n > cf.shape[0]:
+            ints[I_STATUS] = S_OVERFLOW
+            ints[I_BODY] = -1
+            flts[F_VALUE] = n
+            return S_OVERFLOW
+        ncont[0] = n
+        # second half kick with the predictor velocity for velocity-dependent forces
+        for b in range(nb):
+            for k in range(3):
+                v[b, k] = vh[b, k] + 0.5 * h * a[b, k]
+        applied_forces(q, v, m, jb, jdamp, par, drive, n, cf, ci, Q)
+        for b in range(nb):
+            for k in range(3):
+                v[b, k] = vh[b, k] + 0.5 * h * W[b, k] * Q[b, k]
+        # exact velocity projection: Cq v = -C_t
+        joints.jac_times(g, ent_row, ent_body, v, C)
+        joints.velocity_rhs(jrow, drow, tau_d, rhs)
+        for r in range(nr):
+            C[r] -= rhs[r]
+        banded.solve(band, groups, C)
+        joints.jac_t_times(g, ent_row, ent_body, C, tmp)
+        for b in range(nb):
+            for k in range(3):
+                v[b, k] -= W[b, k] * tmp[b, k]
+        # consistent accelerations, multipliers and contact forces of (q1, v1)
+        applied_forces(q, v, m, jb, jdamp, par, drive, n, cf, ci, Q)
+        accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
+                      rhs, tmp)
+        st = _check(q, v, par, links, n, cf, ci, ints, flts)
+        if st != S_OK:
+            return st
+    return S_OK

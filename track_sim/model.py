@@ -1,0 +1,265 @@
+"""The planar multibody model as flat arrays (what the compiled kernels read).
+
+A :class:`Model` is built once (by :class:`track_sim.vehicle.Vehicle`, or by
+:func:`hanging_chain` for the conservative check) and never changes while simulating. It holds:
+
+* bodies: inverse mass ``W`` (nb, 3) = (1/m, 1/m, 1/J) (zeros = fixed body, e.g. the ground) and
+  the mass ``m`` (nb,) for gravity;
+* revolute joints ``jb`` (nj, 2) = (body_i, body_j), ``ju`` (nj, 4) = joint point in body_i's frame
+  and in body_j's frame (m); constraint ``R_i + A_i u_i - R_j - A_j u_j = 0``; rows ``jrow``;
+* angle drivers ``db`` (nd, 2): ``theta_i - theta_j - tau_d(t) = 0``; rows ``drow``;
+* the sparse constraint Jacobian as *entries* (one per constraint row and body it touches), the
+  body -> entries index (CSR) and the row *groups*: independent diagonal blocks of
+  ``S = Cq M^-1 Cq^T``, each banded with its own half bandwidth (see :mod:`track_sim.banded`);
+* contact geometry: which bodies are links, which are wheels, and the float parameter vector
+  ``par`` laid out by the ``P_*`` indices below.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# ---- layout of the float parameter vector `par` (module constants are compile-time in numba) ----
+P_GRAVITY = 0
+P_TOL = 1  # position projection tolerance (m, rad)
+P_MAXIT = 2  # max Newton iterations of the position projection
+P_MAXPEN = 3  # divergence bound on penetration (m)
+P_MAXSPEED = 4  # divergence bound on body speed (m/s)
+P_CONTACTS = 5  # 1.0: wheel/sprocket/ground contacts on
+P_PITCH = 6
+P_PINY = 7
+P_RAILY = 8
+P_RAILH = 9
+P_BUSH = 10  # bushing radius
+P_GY = 11  # grouser tip y
+P_GX0 = 12  # grouser tip x, 3 entries (12, 13, 14)
+P_RSEAT = 15  # sprocket seat (pin-centre) radius
+P_TEETH = 16
+P_FLANKA = 17  # flank angle from the radial direction (rad)
+P_FLANKH = 18  # flank height above the seat line (m)
+P_CLEAR = 19  # clearance bushing - flank when seated (m)
+P_KS = 20  # sprocket stiffness, damping
+P_CS = 21
+P_KR = 22  # rollers and idler
+P_CR = 23
+P_KG = 24  # ground (per tip)
+P_CG = 25
+P_MU = 26  # ground Coulomb coefficient
+P_EPS = 27  # friction regularisation slip speed (m/s)
+P_DRAWBAR = 28  # resisting force on the chassis at full drive (N)
+P_DRAWEPS = 29  # drive speed (rad/s) regularising the drawbar sign
+P_GROUND = 30  # 1.0: ground contact on
+P_MARGIN = 31  # candidate search margin (m)
+P_SPROCKET_BODY = 32  # body index of the sprocket (-1: none)
+P_CHASSIS_BODY = 33  # body index of the chassis (-1: none)
+P_INV0 = 34  # engagement invariant (seat index - 2 pin index) mod teeth at assembly
+N_PAR = 35
+
+# ---- layout of the drive state vector `drive` ----
+D_MODE = 0  # 0 hold, 1 profile (cosine ramp), 2 follow command with bounded acceleration
+D_PHI = 1  # forward sprocket rotation relative to the chassis (rad), at the current step
+D_OMEGA = 2  # its rate (rad/s)
+D_ACC = 3  # its acceleration (rad/s^2) from the current step on
+D_CMD = 4  # commanded speed (rad/s), mode 2
+D_AMAX = 5  # acceleration bound (rad/s^2), mode 2
+D_T0 = 6  # profile: start time (s)
+D_RAMP = 7  # profile: ramp duration (s)
+D_W0 = 8  # profile: steady speed (rad/s)
+D_REL0 = 9  # sprocket angle relative to the chassis at phi = 0 (rad)
+N_DRIVE = 10
+
+# contact kinds (column of the integer contact buffer)
+K_GROUND, K_TREAD, K_SEAT, K_FLANK, K_TIP = 0, 1, 2, 3, 4
+
+MAX_CONTACTS = 1024
+
+
+@dataclass
+class Model:
+    """Flat arrays of one planar multibody system (see module docstring)."""
+
+    W: np.ndarray
+    m: np.ndarray
+    jb: np.ndarray
+    ju: np.ndarray
+    jdamp: np.ndarray  # (nj,) rotational damping of each joint (N m s/rad)
+    db: np.ndarray
+    jrow: np.ndarray
+    drow: np.ndarray
+    ent_row: np.ndarray
+    ent_body: np.ndarray
+    body_ptr: np.ndarray
+    body_ent: np.ndarray
+    groups: np.ndarray  # (ng, 3) = (first row, end row, half bandwidth)
+    nrows: int
+    bw_max: int
+    links: np.ndarray  # body indices of the track links (chain order), may be empty
+    wheels: np.ndarray  # body indices of the tread wheels (idler, rollers), may be empty
+    wheel_r: np.ndarray  # their tread radii (m)
+    par: np.ndarray = field(default_factory=lambda: np.zeros(N_PAR))
+
+    @property
+    def nb(self) -> int:
+        return self.W.shape[0]
+
+    @property
+    def n_coordinates(self) -> int:
+        return 3 * self.nb
+
+    @property
+    def n_constraints(self) -> int:
+        """Constraint equations, counting 3 for each fixed body (the ground)."""
+        return self.nrows + 3 * int(np.sum(np.all(self.W == 0.0, axis=1)))
+
+    @property
+    def dof(self) -> int:
+        return self.n_coordinates - self.n_constraints
+
+
+def build_model(W, m, joints, drivers, row_order, links=(), wheels=(), wheel_r=(), par=None,
+                jdamp=None) -> Model:
+    """Assemble a :class:`Model`.
+
+    joints: [(body_i, body_j, (uix, uiy), (ujx, ujy)), ...] revolute joints (body indices, points
+    in each body's frame, m). drivers: [(body_i, body_j), ...] angle drivers.
+    row_order: list of groups, each a list of ``("j", k)`` / ``("d", k)`` items in the row order
+    wanted (the band structure). Every joint and driver must appear exactly once.
+    """
+    W = np.ascontiguousarray(W, float)
+    nb = W.shape[0]
+    nj, nd = len(joints), len(drivers)
+    jb = np.array([[a, b] for a, b, _, _ in joints], np.int64).reshape(nj, 2)
+    ju = np.array([[*ui, *uj] for _, _, ui, uj in joints], float).reshape(nj, 4)
+    db = np.array(drivers, np.int64).reshape(nd, 2)
+    jrow = -np.ones(nj, np.int64)
+    drow = -np.ones(nd, np.int64)
+    groups, r = [], 0
+    for grp in row_order:
+        start = r
+        for kind, k in grp:
+            if kind == "j":
+                if jrow[k] >= 0:
+                    raise ValueError(f"joint {k} given twice in row_order")
+                jrow[k] = r
+                r += 2
+            else:
+                if drow[k] >= 0:
+                    raise ValueError(f"driver {k} given twice in row_order")
+                drow[k] = r
+                r += 1
+        groups.append([start, r, 0])
+    if (jrow < 0).any() or (drow < 0).any():
+        raise ValueError("row_order misses a joint or driver")
+    # entries: joint k -> 4 entries (row x/y on body i, row x/y on body j); driver -> 2 entries
+    ent_row, ent_body = [], []
+    for k in range(nj):
+        for body in jb[k]:
+            ent_row += [jrow[k], jrow[k] + 1]
+            ent_body += [body, body]
+    for k in range(nd):
+        for body in db[k]:
+            ent_row.append(drow[k])
+            ent_body.append(body)
+    ent_row = np.array(ent_row, np.int64)
+    ent_body = np.array(ent_body, np.int64)
+    moving = ~np.all(W == 0.0, axis=1)
+    body_ent_lists = [[] for _ in range(nb)]
+    for e, b in enumerate(ent_body):
+        if moving[b]:
+            body_ent_lists[b].append(e)
+    body_ptr = np.zeros(nb + 1, np.int64)
+    body_ptr[1:] = np.cumsum([len(x) for x in body_ent_lists])
+    body_ent = np.array([e for x in body_ent_lists for e in x], np.int64)
+    # half bandwidth of each group from the couplings S_rs (rows sharing a moving body)
+    gid = np.empty(r, np.int64)
+    for g, (s, e, _) in enumerate(groups):
+        gid[s:e] = g
+    for lst in body_ent_lists:
+        rows = ent_row[lst]
+        for r1 in rows:
+            for r2 in rows:
+                if gid[r1] != gid[r2]:
+                    raise ValueError(f"rows {r1} and {r2} couple through a body but are in different groups")
+                groups[gid[r1]][2] = max(groups[gid[r1]][2], abs(int(r1) - int(r2)))
+    groups = np.array(groups, np.int64).reshape(-1, 3)
+    return Model(
+        W=W, m=np.ascontiguousarray(m, float), jb=jb, ju=ju,
+        jdamp=np.zeros(nj) if jdamp is None else np.ascontiguousarray(jdamp, float),
+        db=db, jrow=jrow, drow=drow, ent_row=ent_row, ent_body=ent_body, body_ptr=body_ptr,
+        body_ent=body_ent, groups=groups, nrows=r, bw_max=int(groups[:, 2].max()) if len(groups) else 0,
+        links=np.asarray(links, np.int64), wheels=np.asarray(wheels, np.int64),
+        wheel_r=np.asarray(wheel_r, float), par=np.zeros(N_PAR) if par is None else par)
+
+
+def interleaved(n: int) -> list[int]:
+    """Cyclic chain pins ordered 0, n-1, 1, n-2, ...: neighbours (and n-1, 0) at most two apart,
+    so the cyclic block-tridiagonal chain block becomes a band of half width 5 rows."""
+    out = []
+    lo, hi = 0, n - 1
+    while lo <= hi:
+        out.append(lo)
+        if hi != lo:
+            out.append(hi)
+        lo, hi = lo + 1, hi - 1
+    return out
+
+
+def hanging_chain(n_links: int = 12, pitch: float = 0.175, mass: float = 18.7, inertia: float = 0.09,
+                  pin_y: float = 0.03, span: tuple[float, float] = (1.5, 0.3),
+                  gravity: float = 9.81) -> tuple[Model, np.ndarray]:
+    """An open chain of ``n_links`` links whose end pins are pinned to the ground at (0, 0) and
+    ``span`` (m); no contacts, no damping, no drive: a conservative system for the energy check.
+
+    The initial shape is the circular arc of equal chords through both pins, hanging below them; it
+    is not the catenary, so the chain swings. Returns (model, q0 (nb, 3)); body 0 is the ground.
+    """
+    from scipy.optimize import brentq
+
+    D = math.hypot(*span)
+    L = n_links * pitch
+    if D >= L:
+        raise ValueError("span longer than the chain")
+    # arc radius: n chords of `pitch` (each subtending 2 asin(p / 2r)) span the endpoint chord D;
+    # the chord is monotonic in r, from ~0 (full circle) to L (straight)
+    f = lambda rad: 2.0 * rad * math.sin(n_links * math.asin(pitch / (2.0 * rad))) - D
+    rad = brentq(f, L / (2 * math.pi) * 1.0001, 1e6 * L, xtol=1e-15)
+    step = 2.0 * math.asin(pitch / (2.0 * rad))
+    if n_links * step >= math.pi:
+        raise ValueError("span too short: the arc would be more than a semicircle")
+    u = np.array(span) / D
+    up = np.array([-u[1], u[0]])
+    c = np.array(span) / 2.0 + math.sqrt(rad * rad - D * D / 4.0) * up  # centre above the chord
+    a0 = math.atan2(-c[1], -c[0])  # pin 0 at the origin; walk counter-clockwise through the bottom
+    pins = np.array([c + rad * np.array([math.cos(a0 + step * k), math.sin(a0 + step * k)])
+                     for k in range(n_links + 1)])
+    assert np.hypot(*(pins[-1] - np.array(span))) < 1e-9
+    nb = n_links + 1
+    W = np.zeros((nb, 3))
+    W[1:, 0] = W[1:, 1] = 1.0 / mass
+    W[1:, 2] = 1.0 / inertia
+    m = np.zeros(nb)
+    m[1:] = mass
+    q0 = np.zeros((nb, 3))
+    for k in range(n_links):
+        d = pins[k + 1] - pins[k]
+        th = math.atan2(d[1], d[0])
+        nrm = np.array([-math.sin(th), math.cos(th)])
+        q0[k + 1, :2] = 0.5 * (pins[k] + pins[k + 1]) - pin_y * nrm
+        q0[k + 1, 2] = th
+    rear, front = (-pitch / 2, pin_y), (pitch / 2, pin_y)
+    joints = [(0, 1, tuple(pins[0]), rear)]
+    joints += [(k, k + 1, front, rear) for k in range(1, n_links)]
+    joints += [(n_links, 0, front, tuple(pins[-1]))]
+    model = build_model(W, m, joints, [], [[("j", k) for k in range(len(joints))]], links=np.arange(1, nb))
+    model.par[P_GRAVITY] = gravity
+    model.par[P_TOL] = 1e-13
+    model.par[P_MAXIT] = 20
+    model.par[P_MAXPEN] = 1.0
+    model.par[P_MAXSPEED] = 1e3
+    model.par[P_CONTACTS] = 0.0
+    model.par[P_SPROCKET_BODY] = -1
+    model.par[P_CHASSIS_BODY] = -1
+    return model, q0

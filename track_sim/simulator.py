@@ -1,0 +1,221 @@
+"""The vehicle simulator: settle phase, drive (profile or commanded speed), resumable runs that yield
+:class:`Snapshot` columns named exactly like the message fields of ``track_msgs``.
+
+Time: :meth:`Simulator.settle` integrates ``simulation.settle_time`` seconds from the assembled
+state with gravity on and the sprocket held to the chassis, then restarts the clock (t = 0,
+step = 0) and caches that settled state; :meth:`Simulator.reset` returns to it instantly. The
+drive profile (cosine ramp from rest to ``drive.sprocket_speed`` over ``drive.ramp_time``)
+starts at t = 0. :meth:`Simulator.set_sprocket_speed` switches to following a commanded speed with
+the acceleration bounded by ``drive.max_acceleration``.
+
+Sign convention of the drive: a positive sprocket speed means forward travel (+x), i.e. the
+sprocket turns clockwise relative to the chassis (``omega_3 - omega_2 = -speed``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from track_sim import dynamics as dyn
+from track_sim.contact import CF_DELTA, CF_FN, CF_FX, CF_FY, CF_RLX, CF_RLY
+from track_sim.joints import joint_reactions
+from track_sim.model import D_ACC, D_AMAX, D_CMD, D_MODE, D_OMEGA, D_W0
+from track_sim.system import MultibodySystem
+from track_sim.vehicle import Vehicle
+
+__all__ = ["Simulator", "Snapshot"]
+
+CONTACT_KINDS = ("ground", "tread", "seat", "flank", "tip")
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """One consistent instant: positions, velocities, accelerations, contact and joint forces.
+
+    ``bodies``, ``contacts``, ``joints`` are dicts of numpy arrays whose keys are exactly the
+    fields of ``BodyStates``, ``ContactForces``, ``JointForces`` (see ``msg_defs/msg``). The other
+    attributes are extras: ``contact_kind`` (index into ``CONTACT_KINDS`` per contact),
+    ``sprocket_speed`` (actual, rad/s, forward positive), ``sprocket_speed_command`` (rad/s),
+    ``drive_torque`` (N m, moment of the drive on the sprocket about +z).
+    """
+
+    t: float
+    step: int
+    bodies: dict
+    contacts: dict
+    joints: dict
+    contact_kind: np.ndarray
+    sprocket_speed: float
+    sprocket_speed_command: float
+    drive_torque: float
+
+
+class Simulator:
+    """Simulates a :class:`~track_sim.vehicle.Vehicle`.
+
+    ``Simulator(veh)`` uses ``simulation.dt``; ``Simulator(veh, dt=...)`` overrides it.
+    """
+
+    def __init__(self, vehicle: Vehicle, dt: float | None = None):
+        self.vehicle = vehicle
+        self._dt = float(vehicle.cfg.simulation.dt if dt is None else dt)
+        if not self._dt > 0.0:
+            raise ValueError(f"dt must be positive, got {self._dt}")
+        self.system = MultibodySystem(vehicle.model, vehicle.q0, self._dt, drive=vehicle.drive_state())
+        self._assembled = self.system.state_copy()
+        self._settled: dict | None = None
+
+    # --- properties ------------------------------------------------------------------------------
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom: 162 coordinates - 108 constraints = 54."""
+        return self.vehicle.dof
+
+    @property
+    def n_coordinates(self) -> int:
+        return self.vehicle.n_coordinates
+
+    @property
+    def dt(self) -> float:
+        return self._dt
+
+    @property
+    def t(self) -> float:
+        return self.system.t
+
+    @property
+    def step(self) -> int:
+        return self.system.step
+
+    @property
+    def settled(self) -> bool:
+        return self._settled is not None
+
+    @property
+    def sprocket_speed(self) -> float:
+        """Actual (prescribed) sprocket speed relative to the chassis now (rad/s, forward > 0)."""
+        return float(self.system.drive[D_OMEGA])
+
+    @property
+    def sprocket_speed_command(self) -> float:
+        """The speed the drive is heading for (rad/s): the command, or the profile's target."""
+        d = self.system.drive
+        mode = int(d[D_MODE])
+        return float(d[D_CMD] if mode == 2 else (d[D_W0] if mode == 1 else 0.0))
+
+    @property
+    def skip_count(self) -> int:
+        """Seat contacts so far that broke the engagement invariant ``(space - 2 pin) mod 21``
+        (0 = no pin ever skipped a tooth)."""
+        return int(self.system.ints[dyn.I_SKIPS])
+
+    @property
+    def first_skip(self) -> tuple[int, int] | None:
+        """(step, link id) of the first invariant violation, or None."""
+        if self.skip_count == 0:
+            return None
+        return int(self.system.ints[dyn.I_SKIP_STEP]), int(self.system.ints[dyn.I_SKIP_BODY]) + 1
+
+    @property
+    def max_constraint_violation(self) -> float:
+        """Largest max|C| accepted by the position projection since the last reset (m)."""
+        return float(self.system.flts[dyn.F_MAXVIOL])
+
+    @property
+    def projection_iterations(self) -> tuple[float, int]:
+        """(mean, max) Newton iterations of the position projection per step."""
+        n = max(self.step, 1)
+        return float(self.system.ints[dyn.I_ITERS]) / n, int(self.system.ints[dyn.I_MAXITERS])
+
+    # --- control ---------------------------------------------------------------------------------
+    def settle(self) -> None:
+        """Run the settle phase from the assembled state (gravity, sprocket held, no drawbar) for
+        ``simulation.settle_time``; then t = 0, step = 0, drive profile armed; the state is cached
+        for :meth:`reset`. A second call just restores the cached state."""
+        if self._settled is not None:
+            self.reset()
+            return
+        s = self.system
+        s.restore(self._assembled)
+        drive = s.drive.copy()
+        s.drive[D_MODE] = 0.0
+        s.prepare()
+        s.advance(int(round(self.vehicle.cfg.simulation.settle_time / self._dt)))
+        s.drive[:] = drive  # profile from t = 0, phi = 0 (the held relative angle)
+        s.flts[dyn.F_T] = 0.0
+        s.flts[dyn.F_MAXVIOL] = 0.0
+        s.ints[:] = 0
+        s.prepare()
+        self._settled = s.state_copy()
+
+    def reset(self) -> None:
+        """Back to the settled initial state (or the assembled one if never settled)."""
+        self.system.restore(self._settled if self._settled is not None else self._assembled)
+
+    def set_sprocket_speed(self, omega: float) -> None:
+        """Command a sprocket speed (rad/s, forward > 0); the drive follows it with
+        ``|acceleration| <= drive.max_acceleration`` from the current speed."""
+        d = self.system.drive
+        d[D_MODE] = 2.0
+        d[D_CMD] = float(omega)
+        d[D_AMAX] = float(self.vehicle.cfg.drive.max_acceleration)
+        d[D_ACC] = dyn.drive_command_acc(d, self._dt)
+        self.system.prepare()
+
+    def state_copy(self) -> dict:
+        return self.system.state_copy()
+
+    def restore(self, state: dict) -> None:
+        self.system.restore(state)
+
+    # --- running ---------------------------------------------------------------------------------
+    def advance(self, nsteps: int) -> None:
+        """Integrate ``nsteps`` steps without snapshots (raises SimulationDiverged)."""
+        self.system.advance(nsteps)
+
+    def run(self, duration: float, every: int = 1, settle: bool = False) -> Iterator[Snapshot]:
+        """Advance ``duration`` seconds (rounded to whole steps), yielding a :class:`Snapshot` at
+        every step index that is a multiple of ``every`` (global step grid, so consecutive calls
+        continue seamlessly). ``settle=True`` first runs :meth:`settle` if it has not run yet."""
+        if settle and not self.settled:
+            self.settle()
+        every = max(int(every), 1)
+        end = self.step + int(round(duration / self._dt))
+        while self.step < end:
+            n = min(every - self.step % every, end - self.step)
+            self.system.advance(n)
+            if self.step % every == 0:
+                yield self.snapshot()
+
+    def snapshot(self) -> Snapshot:
+        """The current instant as a :class:`Snapshot` (copies)."""
+        s = self.system
+        q, v, a = s.q, s.v, s.a
+        bodies = {"body_id": self.vehicle.body_ids.copy(),
+                  "x": q[:, 0].copy(), "y": q[:, 1].copy(), "theta": q[:, 2].copy(),
+                  "vx": v[:, 0].copy(), "vy": v[:, 1].copy(), "omega": v[:, 2].copy(),
+                  "ax": a[:, 0].copy(), "ay": a[:, 1].copy(), "alpha": a[:, 2].copy()}
+        n = int(s.ncont[0])
+        cf, ci = s.cf[:n], s.ci[:n]
+        th = q[ci[:, 0], 2]
+        c, sn = np.cos(th), np.sin(th)
+        rx, ry = cf[:, CF_RLX], cf[:, CF_RLY]
+        contacts = {"link_id": (ci[:, 0] + 1).astype(np.uint16), "partner_id": (ci[:, 1] + 1).astype(np.uint16),
+                    "px": c * rx + sn * ry, "py": -sn * rx + c * ry,
+                    "fx": cf[:, CF_FX].copy(), "fy": cf[:, CF_FY].copy(),
+                    "normal_force": cf[:, CF_FN].copy(), "penetration": cf[:, CF_DELTA].copy()}
+        m = self.vehicle.model
+        fx, fy, fxl, fyl = joint_reactions(q, m.jb, m.jrow, s.lam)
+        jointsd = {"body_i": (m.jb[:, 0] + 1).astype(np.uint16), "body_j": (m.jb[:, 1] + 1).astype(np.uint16),
+                   "fx": fx, "fy": fy, "fx_local": fxl, "fy_local": fyl}
+        torque = -float(s.lam[m.drow[0]]) if m.drow.size else 0.0
+        return Snapshot(t=s.t, step=s.step, bodies=bodies, contacts=contacts, joints=jointsd,
+                        contact_kind=ci[:, 2].copy(), sprocket_speed=float(s.drive[D_OMEGA]),
+                        sprocket_speed_command=self.sprocket_speed_command, drive_torque=torque)
+
+    def __repr__(self) -> str:
+        return f"Simulator(t={self.t:.4f} s, step={self.step}, dt={self._dt:g} s, dof={self.dof})"
+

@@ -1,0 +1,252 @@
+"""The vehicle of the paper's Figure 1b as a :class:`~track_sim.model.Model`: bodies, joints, driver,
+contact parameters and the assembled initial state, all from ``config/vehicle.yaml``.
+
+Body ids (paper numbering; array index = id - 1): 1 ground, 2 chassis, 3 sprocket, 4 idler,
+5-11 lower rollers, 12 upper roller, 13-54 track links. Joints, in the order of
+``Snapshot.joints``: the 42 chain pins (13, 14), ..., (53, 54), (54, 13) with body_i = n at its
+front pin and body_j = n + 1 at its rear pin, then the 10 wheel pins (wheel 3..12, chassis 2) at
+the wheel centre. One angle driver prescribes the sprocket rotation relative to the chassis.
+162 coordinates - (3 ground + 84 chain + 20 wheel + 1 driver) = 54 degrees of freedom.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from track_sim import assembly
+from track_sim.config import load_vehicle_config
+from track_sim.model import (
+    D_MODE,
+    D_RAMP,
+    D_REL0,
+    D_W0,
+    N_DRIVE,
+    N_PAR,
+    P_BUSH,
+    P_CG,
+    P_CHASSIS_BODY,
+    P_CLEAR,
+    P_CONTACTS,
+    P_CR,
+    P_CS,
+    P_DRAWBAR,
+    P_DRAWEPS,
+    P_EPS,
+    P_FLANKA,
+    P_FLANKH,
+    P_GRAVITY,
+    P_GROUND,
+    P_GX0,
+    P_GY,
+    P_INV0,
+    P_KG,
+    P_KR,
+    P_KS,
+    P_MARGIN,
+    P_MAXIT,
+    P_MAXPEN,
+    P_MAXSPEED,
+    P_MU,
+    P_PINY,
+    P_PITCH,
+    P_RAILH,
+    P_RAILY,
+    P_RSEAT,
+    P_SPROCKET_BODY,
+    P_TEETH,
+    P_TOL,
+    Model,
+    build_model,
+    interleaved,
+)
+
+GROUND, CHASSIS, SPROCKET, IDLER = 1, 2, 3, 4
+LOWER_ROLLERS = tuple(range(5, 12))
+UPPER_ROLLER = 12
+FIRST_LINK = 13
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Assembled geometry (chassis frame unless stated)."""
+
+    seat_radius: float  # m, sprocket pin-centre radius
+    idler_wrap_radius: float  # m, pin-centre radius on the idler
+    idler_x_closure: float  # m, idler x at exact closure
+    idler_x: float  # m, idler x used (closure + pretension_offset)
+    closure_gap: float  # m
+    pitch_error: float  # m
+    chassis_height: float  # m, chassis centre of mass above the ground at assembly
+    first_pin_angle: float  # rad, polar angle of pin 0 (link 13's rear pin) about the sprocket
+    path_length: float  # m, belt path length at closure
+
+
+class Vehicle:
+    """The planar vehicle model built from a validated config.
+
+    Attributes: ``cfg`` (read-only config tree), ``sha256`` (of the YAML file), ``model`` (arrays),
+    ``q0`` (assembled positions, (54, 3)), ``layout``, ``total_mass`` (kg, all moving bodies),
+    ``link_ids`` (13..54), ``body_ids`` (1..54), ``body_names`` ({id: name}).
+    """
+
+    def __init__(self, cfg, sha256: str = "", path: str | None = None):
+        self.cfg, self.sha256, self.path = cfg, sha256, path
+        self._build()
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> Vehicle:
+        """Load and validate ``path`` (raises :class:`track_twin.config.ConfigError`) and build."""
+        cfg, digest = load_vehicle_config(path)
+        return cls(cfg, digest, str(path))
+
+    # ------------------------------------------------------------------------------------------
+    def _build(self) -> None:
+        c = self.cfg
+        ch, sp = c.chain, c.sprocket
+        p, n_links, z = ch.pitch, ch.links, sp.teeth
+        t_rail = ch.rail_y - ch.pin_y
+        rs = assembly.seat_radius(p, z)
+        r_idler = math.hypot(c.idler.radius + t_rail, p / 2.0)
+        dphi = 2.0 * math.pi / z
+
+        def circles(idler_x: float):
+            out = [(np.array(sp.position, float), rs)]
+            out += [(np.array([x, c.lower_rollers.y]), c.lower_rollers.radius + t_rail) for x in c.lower_rollers.x]
+            out.append((np.array([idler_x, c.idler.position[1]]), r_idler))
+            out.append((np.array(c.upper_roller.position, float), c.upper_roller.radius + t_rail))
+            return out
+
+        def first_pin_angle(path: assembly.BeltPath) -> float:
+            # link 13 seated at the bottom of the sprocket: its front pin half a tooth pitch before the
+            # lower span leaves the wrap, its rear pin two tooth pitches before that
+            _, _, _, a0, sweep = path.arc_of(0)
+            return a0 + sweep - 0.5 * dphi - 2.0 * dphi
+
+        wrap = assembly.solve_closure(circles, c.idler.position[0], p, n_links, 0, first_pin_angle)
+        idler_x = wrap.idler_x + c.idler.pretension_offset
+        poses = assembly.link_poses(wrap.pins, ch.pin_y)
+        # chassis height: lowest grouser tip drop_height above the ground
+        tips = []
+        for _x, y, th in poses:
+            cs, sn = math.cos(th), math.sin(th)
+            tips += [y + sn * gx + cs * ch.grouser_y for gx in ch.grouser_x]
+        height = c.simulation.drop_height - min(tips)
+
+        nb = 12 + n_links
+        names = {GROUND: "ground", CHASSIS: "chassis", SPROCKET: "sprocket", IDLER: "idler"}
+        names.update({b: f"lower_roller_{k + 1}" for k, b in enumerate(LOWER_ROLLERS)})
+        names[UPPER_ROLLER] = "upper_roller"
+        names.update({FIRST_LINK + k: f"link_{FIRST_LINK + k}" for k in range(n_links)})
+        mass = np.zeros(nb)
+        inertia = np.zeros(nb)
+        mass[CHASSIS - 1], inertia[CHASSIS - 1] = c.chassis.mass, c.chassis.inertia
+        mass[SPROCKET - 1], inertia[SPROCKET - 1] = sp.mass, sp.inertia
+        mass[IDLER - 1], inertia[IDLER - 1] = c.idler.mass, c.idler.inertia
+        for b in LOWER_ROLLERS:
+            mass[b - 1], inertia[b - 1] = c.lower_rollers.mass, c.lower_rollers.inertia
+        mass[UPPER_ROLLER - 1], inertia[UPPER_ROLLER - 1] = c.upper_roller.mass, c.upper_roller.inertia
+        mass[FIRST_LINK - 1:], inertia[FIRST_LINK - 1:] = ch.link_mass, ch.link_inertia
+        W = np.zeros((nb, 3))
+        moving = mass > 0
+        W[moving, 0] = W[moving, 1] = 1.0 / mass[moving]
+        W[moving, 2] = 1.0 / inertia[moving]
+
+        wheel_pos = {SPROCKET: tuple(sp.position), IDLER: (idler_x, c.idler.position[1]),
+                     UPPER_ROLLER: tuple(c.upper_roller.position)}
+        for k, b in enumerate(LOWER_ROLLERS):
+            wheel_pos[b] = (c.lower_rollers.x[k], c.lower_rollers.y)
+        q0 = np.zeros((nb, 3))
+        q0[CHASSIS - 1] = (0.0, height, 0.0)
+        for b, (x, y) in wheel_pos.items():
+            q0[b - 1] = (x, y + height, 0.0)
+        q0[SPROCKET - 1, 2] = wrap.first_pin_angle  # tooth space 0 centred on pin 0
+        q0[FIRST_LINK - 1:] = poses + np.array([0.0, height, 0.0])
+
+        front, rear = (p / 2.0, ch.pin_y), (-p / 2.0, ch.pin_y)
+        li = [FIRST_LINK - 1 + k for k in range(n_links)]
+        joints = [(li[k], li[(k + 1) % n_links], front, rear) for k in range(n_links)]
+        wheels = [SPROCKET, IDLER, *LOWER_ROLLERS, UPPER_ROLLER]
+        joints += [(b - 1, CHASSIS - 1, (0.0, 0.0), wheel_pos[b]) for b in wheels]
+        drivers = [(SPROCKET - 1, CHASSIS - 1)]
+        row_order = [[("j", k) for k in interleaved(n_links)],
+                     [("j", n_links + k) for k in range(len(wheels))] + [("d", 0)]]
+        jdamp = np.zeros(len(joints))
+        jdamp[:n_links] = c.simulation.pin_damping
+
+        par = np.zeros(N_PAR)
+        s, ct, dr = c.simulation, c.contact, c.drive
+        par[P_GRAVITY] = s.gravity
+        par[P_TOL] = s.projection_tolerance
+        par[P_MAXIT] = s.projection_iterations
+        par[P_MAXPEN] = s.max_penetration
+        par[P_MAXSPEED] = s.max_speed
+        par[P_CONTACTS] = 1.0
+        par[P_GROUND] = 1.0
+        par[P_PITCH], par[P_PINY], par[P_RAILY], par[P_RAILH] = p, ch.pin_y, ch.rail_y, ch.rail_half_length
+        par[P_BUSH], par[P_GY] = ch.bushing_radius, ch.grouser_y
+        par[P_GX0:P_GX0 + 3] = ch.grouser_x
+        par[P_RSEAT], par[P_TEETH] = rs, z
+        par[P_FLANKA], par[P_FLANKH], par[P_CLEAR] = math.radians(sp.flank_angle), sp.flank_height, sp.seat_clearance
+        par[P_KS], par[P_CS] = ct.sprocket_stiffness, ct.sprocket_damping
+        par[P_KR], par[P_CR] = ct.roller_stiffness, ct.roller_damping
+        par[P_KG], par[P_CG] = ct.ground_stiffness, ct.ground_damping
+        par[P_MU], par[P_EPS] = ct.friction, ct.friction_slip_speed
+        par[P_DRAWBAR], par[P_DRAWEPS] = dr.drawbar_force, dr.drawbar_speed_scale
+        par[P_MARGIN] = ct.search_margin
+        par[P_SPROCKET_BODY] = SPROCKET - 1
+        par[P_CHASSIS_BODY] = CHASSIS - 1
+        par[P_INV0] = 0.0  # pin 0 in space 0, pin k in space 2k
+        tread = [IDLER, *LOWER_ROLLERS, UPPER_ROLLER]
+        radii = [c.idler.radius] + [c.lower_rollers.radius] * 7 + [c.upper_roller.radius]
+        self.model: Model = build_model(W, mass, joints, drivers, row_order, links=li,
+                                        wheels=[b - 1 for b in tread], wheel_r=radii, par=par, jdamp=jdamp)
+        self.q0 = q0
+        self.layout = Layout(seat_radius=rs, idler_wrap_radius=r_idler, idler_x_closure=wrap.idler_x,
+                             idler_x=idler_x, closure_gap=wrap.closure_gap, pitch_error=wrap.pitch_error,
+                             chassis_height=height, first_pin_angle=wrap.first_pin_angle,
+                             path_length=wrap.path.length)
+        self.mass, self.inertia = mass, inertia
+        self.body_names = names
+        self.body_ids = np.arange(1, nb + 1, dtype=np.uint16)
+        self.link_ids = np.arange(FIRST_LINK, FIRST_LINK + n_links, dtype=np.uint16)
+        self.wheel_ids = np.array(wheels, dtype=np.uint16)
+        self.wheel_positions = {b: np.array(xy) for b, xy in wheel_pos.items()}  # chassis frame
+        self.total_mass = float(mass.sum())
+        self.pin_points = (np.array(rear), np.array(front))  # link frame (m)
+
+    # ------------------------------------------------------------------------------------------
+    @property
+    def dof(self) -> int:
+        return self.model.dof
+
+    @property
+    def n_coordinates(self) -> int:
+        return self.model.n_coordinates
+
+    @property
+    def n_constraints(self) -> int:
+        return self.model.n_constraints
+
+    @property
+    def pin_damping(self) -> float:
+        """Rotational damping (N m s/rad) of each chain pin: moment ``c (omega_j - omega_i)`` on
+        body_i of a chain joint, the opposite on body_j (needed for the links' moment balance)."""
+        return float(self.cfg.simulation.pin_damping)
+
+    @property
+    def pitch_radius(self) -> float:
+        """Sprocket pitch (seat) radius (m): ideal track speed = omega x this."""
+        return self.layout.seat_radius
+
+    def drive_state(self) -> np.ndarray:
+        """Initial drive state: the configured profile (cosine ramp to ``drive.sprocket_speed``)."""
+        d = np.zeros(N_DRIVE)
+        d[D_MODE] = 1.0
+        d[D_RAMP] = self.cfg.drive.ramp_time
+        d[D_W0] = self.cfg.drive.sprocket_speed
+        d[D_REL0] = self.q0[SPROCKET - 1, 2] - self.q0[CHASSIS - 1, 2]
+        return d
