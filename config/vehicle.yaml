@@ -8,9 +8,9 @@
 # sprocket -> upper span -> idler -> ground -> sprocket, as link 13 does in the paper.
 
 simulation:
-  dt: {value: 4.0e-4, unit: s, source: "assumed: converged peak roller force and stable (lessons-sim: 4e-4 converged, stable to ~7e-4); to be confirmed by the dt study"}
+  dt: {value: 4.0e-4, unit: s, source: "derived: dt study (bench/bench_sim.py --dt-study): peak roller force on link 13 within 0.002 % of dt/2 and dt/4, contact/joint forces and rms link angular acceleration within 0.6 %; 6e-4 is the first dt where the angular acceleration drifts (4 %)"}
   gravity: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity"}
-  settle_time: {value: 1.5, unit: s, source: "assumed: mean ground force within 0.5 % of the weight ~0.6 s after a 3 mm drop (lessons-sim)"}
+  settle_time: {value: 2.5, unit: s, source: "assumed: after the 3 mm drop the upper span's 5-6 Hz string mode rings the ground force +-0.5 % at 1.5 s, +-0.03 % at 2.5 s (measured here)"}
   drop_height: {value: 0.003, unit: m, source: "assumed: grouser tips 3 mm above the ground at assembly (lessons-sim)"}
   pin_damping: {value: 20.0, unit: N m s/rad, source: "assumed: damps the upper span's 4-8 Hz string mode; 100 chattered (lessons-sim)"}
   max_penetration: {value: 0.05, unit: m, source: "assumed: 50 mm is ~80x the static roller penetration; deeper means the step diverged"}
@@ -82,5 +82,5 @@ contact:
   ground_stiffness: {value: 1.0e6, unit: N/m, source: seed}
   ground_damping: {value: 6.1e3, unit: N s/m, source: "seed: text reads '6.1 x 101' (exponent garbled); read as 6.1e3: 6.1e1 would leave a link on the ground almost undamped (ratio 0.01)"}
   friction: {value: 0.1, unit: "-", source: seed}
-  friction_slip_speed: {value: 0.01, unit: m/s, source: "assumed: regularised Coulomb mu v / sqrt(v^2 + eps^2), eps = 0.01 m/s worked (lessons-sim)"}
+  friction_slip_speed: {value: 0.03, unit: m/s, source: "assumed: regularised Coulomb mu v / sqrt(v^2 + eps^2); its slope mu N / eps is an explicitly integrated damper: eps = 0.01 chattered at 775 Hz at dt = 4e-4 (0.15 % weight error at rest); from 0.02 on dt 1e-4..4e-4 agree; drive creep unchanged (set by chordal dither)"}
   search_margin: {value: 0.01, unit: m, source: "assumed: contact candidates within 10 mm of a bounding circle get the exact test (a link moves < 1 mm per step)"}

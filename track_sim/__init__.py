@@ -13,8 +13,12 @@ teeth, treads, ground), ``dynamics`` (EOM, RATTLE step, drive), ``system`` (stat
 (tensions, spans, engagement), ``errors``.
 """
 
-from track_sim.errors import ConfigError, SimulationDiverged
-from track_sim.simulator import Simulator, Snapshot
-from track_sim.vehicle import Vehicle
+from track_sim import _kernel_cache
+
+_kernel_cache.guard()  # before any kernel module is imported: drop numba caches of edited kernels
+
+from track_sim.errors import ConfigError, SimulationDiverged  # noqa: E402
+from track_sim.simulator import Simulator, Snapshot  # noqa: E402
+from track_sim.vehicle import Vehicle  # noqa: E402
 
 __all__ = ["Vehicle", "Simulator", "Snapshot", "SimulationDiverged", "ConfigError"]

@@ -75,163 +75,153 @@ N_CF = 13
 
 
 @njit(cache=True)
-def _push(cf, ci, n, link, partner, kind, space, rlx, rly, rpx, rpy, nx, ny, delta, k, c, mu):
-    if n >= cf.shape[0]:
-        return n + 1  # counted, not stored: the caller reports the overflow
-    cf[n, CF_RLX] = rlx
-    cf[n, CF_RLY] = rly
-    cf[n, CF_RPX] = rpx
-    cf[n, CF_RPY] = rpy
-    cf[n, CF_NX] = nx
-    cf[n, CF_NY] = ny
-    cf[n, CF_DELTA] = delta
-    cf[n, CF_K] = k
-    cf[n, CF_C] = c
-    cf[n, CF_MU] = mu
-    cf[n, CF_FX] = 0.0
-    cf[n, CF_FY] = 0.0
-    cf[n, CF_FN] = 0.0
-    ci[n, 0] = link
-    ci[n, 1] = partner
-    ci[n, 2] = kind
-    ci[n, 3] = space
-    return n + 1
-
-
-@njit(cache=True)
-def _ground(q, par, b, cf, ci, n):
-    cb, sb = math.cos(q[b, 2]), math.sin(q[b, 2])
-    gy = par[P_GY]
-    for k in range(3):
-        gx = par[P_GX0 + k]
-        rx = cb * gx - sb * gy
-        ry = sb * gx + cb * gy
-        delta = -(q[b, 1] + ry)
-        if delta > 0.0:
-            n = _push(cf, ci, n, b, 0, K_GROUND, -1, rx, ry, q[b, 0] + rx, q[b, 1] + ry, 0.0, 1.0, delta,
-                      par[P_KG], par[P_CG], par[P_MU])
-    return n
-
-
-@njit(cache=True)
-def _tread(q, par, b, w, radius, cf, ci, n):
-    """Wheel w (tread radius) against the running surface of link b."""
-    cb, sb = math.cos(q[b, 2]), math.sin(q[b, 2])
-    h, ry0 = par[P_RAILH], par[P_RAILY]
-    ax = q[b, 0] + cb * (-h) - sb * ry0
-    ay = q[b, 1] + sb * (-h) + cb * ry0
-    ex, ey = cb, sb  # rail direction (link x axis), length 2h
-    wx, wy = q[w, 0], q[w, 1]
-    tau = (wx - ax) * ex + (wy - ay) * ey
+def _tread_geom(lx, ly, cb, sb, h, ry0, wx, wy, radius):
+    """Wheel (centre wx, wy; tread radius) against the running surface of a link at (lx, ly) with
+    axes (cb, sb). Returns (penetration, contact point x, y); penetration <= 0: no contact."""
+    ax = lx - cb * h - sb * ry0
+    ay = ly - sb * h + cb * ry0
+    tau = (wx - ax) * cb + (wy - ay) * sb
     if tau < 0.0:
         tau = 0.0
     elif tau > 2.0 * h:
         tau = 2.0 * h
-    qx, qy = ax + tau * ex, ay + tau * ey
+    qx, qy = ax + tau * cb, ay + tau * sb
     dx, dy = qx - wx, qy - wy
     dist = math.sqrt(dx * dx + dy * dy)
     if dist >= radius or dist == 0.0:
-        return n
-    # the wheel must be on the inner side of the running surface (link +y)
-    if (wx - qx) * (-sb) + (wy - qy) * cb <= 0.0:
-        return n
-    nx, ny = dx / dist, dy / dist
-    return _push(cf, ci, n, b, w, K_TREAD, -1, qx - q[b, 0], qy - q[b, 1], qx - wx, qy - wy, nx, ny,
-                 radius - dist, par[P_KR], par[P_CR], 0.0)
+        return -1.0, qx, qy
+    if (wx - qx) * (-sb) + (wy - qy) * cb <= 0.0:  # the wheel must be on the link's inner (+y) side
+        return -1.0, qx, qy
+    return radius - dist, qx, qy
 
 
 @njit(cache=True)
-def _sprocket(q, par, b, sp, cf, ci, n):
-    """Teeth of the sprocket (body sp) against the bushing on link b's front pin."""
-    cb, sb = math.cos(q[b, 2]), math.sin(q[b, 2])
-    hp, py = 0.5 * par[P_PITCH], par[P_PINY]
-    xx = q[b, 0] + cb * hp - sb * py  # pin centre
-    xy = q[b, 1] + sb * hp + cb * py
-    rb, rs = par[P_BUSH], par[P_RSEAT]
-    dxs, dys = xx - q[sp, 0], xy - q[sp, 1]
-    rho = math.sqrt(dxs * dxs + dys * dys)
-    if rho > rs + par[P_FLANKH] + par[P_MARGIN]:
-        return n
-    z = par[P_TEETH]
-    dphi = 2.0 * math.pi / z
-    alpha, hf, clr = par[P_FLANKA], par[P_FLANKH], par[P_CLEAR]
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    t0 = (rb + clr - rb * sa) / ca  # half width of the seat line
-    lf = hf / ca  # flank length
-    ang = math.atan2(dys, dxs) - q[sp, 2]
-    s_near = int(math.floor(ang / dphi + 0.5))
-    ks, cs = par[P_KS], par[P_CS]
-    for ds in range(-1, 2):
-        s = s_near + ds
-        beta = q[sp, 2] + s * dphi
-        erx, ery = math.cos(beta), math.sin(beta)
-        etx, ety = -ery, erx
-        t = dxs * etx + dys * ety
-        r = dxs * erx + dys * ery
-        space = s % int(z)
-        if ds == 0 and abs(t) <= t0:  # seat
-            delta = rs - r
-            if 0.0 < delta < rb:
-                n = _push(cf, ci, n, b, sp, K_SEAT, space, -erx * rb + xx - q[b, 0], -ery * rb + xy - q[b, 1],
-                          xx - erx * rb - q[sp, 0], xy - ery * rb - q[sp, 1], erx, ery, delta, ks, cs, 0.0)
-        for side in range(2):  # side 0: right flank (+t), side 1: left flank (-t)
-            if (ds == -1 and side == 1) or (ds == 1 and side == 0):
-                continue  # only the flanks of the neighbouring spaces that face this bushing
-            sg = 1.0 if side == 0 else -1.0
-            # local (t, r): base point (sg t0, rs - rb), direction (sg sa, ca), normal (-sg ca, sa)
-            bt, br = sg * t0, rs - rb
-            lt, lr = t - bt, r - br
-            u = sg * sa * lt + ca * lr
-            if u < 0.0:
-                continue
-            if u <= lf:
-                dist = -sg * ca * lt + sa * lr
-                delta = rb - dist
-                if delta <= 0.0 or dist < -rb:
-                    continue
-                nt, nr = -sg * ca, sa
-                kind = K_FLANK
-            else:
-                tt, tr = bt + lf * sg * sa, br + lf * ca
-                vt, vr = t - tt, r - tr
-                dist = math.sqrt(vt * vt + vr * vr)
-                delta = rb - dist
-                if delta <= 0.0 or dist == 0.0:
-                    continue
-                nt, nr = vt / dist, vr / dist
-                kind = K_TIP
-            nx = nt * etx + nr * erx
-            ny = nt * ety + nr * ery
-            px, py2 = xx - nx * rb, xy - ny * rb
-            n = _push(cf, ci, n, b, sp, kind, space, px - q[b, 0], py2 - q[b, 1], px - q[sp, 0], py2 - q[sp, 1],
-                      nx, ny, delta, ks, cs, 0.0)
-    return n
+def _flank_geom(t, r, sg, t0, rs, rb, lf, ca, sa):
+    """Bushing centre at (t, r) in a tooth space's local frame against its flank on side sg (+1
+    right, -1 left). Returns (penetration, normal t, normal r, kind); penetration <= 0: none."""
+    bt, br = sg * t0, rs - rb  # flank base point; direction (sg sa, ca); normal (-sg ca, sa)
+    lt, lr = t - bt, r - br
+    u = sg * sa * lt + ca * lr
+    if u < 0.0:
+        return -1.0, 0.0, 0.0, K_FLANK
+    if u <= lf:
+        dist = -sg * ca * lt + sa * lr
+        if dist < -rb:  # far behind the flank: the bushing is in the next space, not in this tooth
+            return -1.0, 0.0, 0.0, K_FLANK
+        return rb - dist, -sg * ca, sa, K_FLANK
+    vt, vr = t - (bt + lf * sg * sa), r - (br + lf * ca)  # beyond the flank: its tip, a point
+    dist = math.sqrt(vt * vt + vr * vr)
+    if dist == 0.0:
+        return -1.0, 0.0, 0.0, K_TIP
+    return rb - dist, vt / dist, vr / dist, K_TIP
 
 
 @njit(cache=True)
-def collect(q, par, links, wheels, wheel_r, cf, ci):
-    """Contact geometry of every active contact point at positions q; returns their count."""
+def collect(q, cs, par, links, wheels, wheel_r, cf, ci):
+    """Contact geometry of every active contact point at positions q (trig ``cs``); returns their
+    count (more than ``cf.shape[0]``: overflow, the extra ones are not stored)."""
+    cap = cf.shape[0]
     n = 0
     sp = int(par[P_SPROCKET_BODY])
     ground = par[P_GROUND] > 0.5
     margin = par[P_MARGIN]
-    h, ry0 = par[P_RAILH], par[P_RAILY]
+    h, ry0, hp, py = par[P_RAILH], par[P_RAILY], 0.5 * par[P_PITCH], par[P_PINY]
+    gy = par[P_GY]
+    kg, cg, mu = par[P_KG], par[P_CG], par[P_MU]
+    kr, cr = par[P_KR], par[P_CR]
+    ks, csp = par[P_KS], par[P_CS]
     rail_reach = math.sqrt(h * h + ry0 * ry0) + margin
     tip_reach = 0.0
     for k in range(3):
-        tip_reach = max(tip_reach, math.sqrt(par[P_GX0 + k] ** 2 + par[P_GY] ** 2))
+        tip_reach = max(tip_reach, math.sqrt(par[P_GX0 + k] ** 2 + gy * gy))
+    # sprocket constants
+    rb, rs = par[P_BUSH], par[P_RSEAT]
+    z = par[P_TEETH]
+    dphi = 2.0 * math.pi / z
+    ca, sa = math.cos(par[P_FLANKA]), math.sin(par[P_FLANKA])
+    cd, sd = math.cos(dphi), math.sin(dphi)
+    t0 = (rb + par[P_CLEAR] - rb * sa) / ca  # half width of the seat line
+    lf = par[P_FLANKH] / ca  # flank length
+    pin_reach = rs + par[P_FLANKH] + margin
+    link_reach = pin_reach + math.sqrt(hp * hp + py * py)
     for li in range(links.shape[0]):
         b = links[li]
-        if ground and q[b, 1] < tip_reach + margin:
-            n = _ground(q, par, b, cf, ci, n)
+        lx, ly = q[b, 0], q[b, 1]
+        cb, sb = cs[b, 0], cs[b, 1]
+        # --- ground: three grouser tips
+        if ground and ly < tip_reach + margin:
+            for k in range(3):
+                gx = par[P_GX0 + k]
+                rx = cb * gx - sb * gy
+                ry = sb * gx + cb * gy
+                delta = -(ly + ry)
+                if delta > 0.0:
+                    if n < cap:
+                        cf[n, CF_RLX], cf[n, CF_RLY], cf[n, CF_RPX], cf[n, CF_RPY] = rx, ry, lx + rx, ly + ry
+                        cf[n, CF_NX], cf[n, CF_NY], cf[n, CF_DELTA] = 0.0, 1.0, delta
+                        cf[n, CF_K], cf[n, CF_C], cf[n, CF_MU] = kg, cg, mu
+                        ci[n, 0], ci[n, 1], ci[n, 2], ci[n, 3] = b, 0, K_GROUND, -1
+                    n += 1
+        # --- rollers and idler: the running surface
         for wi in range(wheels.shape[0]):
             w = wheels[wi]
-            dx, dy = q[b, 0] - q[w, 0], q[b, 1] - q[w, 1]
+            wx, wy = q[w, 0], q[w, 1]
             reach = wheel_r[wi] + rail_reach
-            if dx * dx + dy * dy < reach * reach:
-                n = _tread(q, par, b, w, wheel_r[wi], cf, ci, n)
-        if sp >= 0:
-            n = _sprocket(q, par, b, sp, cf, ci, n)
+            if (lx - wx) ** 2 + (ly - wy) ** 2 < reach * reach:
+                delta, qx, qy = _tread_geom(lx, ly, cb, sb, h, ry0, wx, wy, wheel_r[wi])
+                if delta > 0.0:
+                    if n < cap:
+                        dist = wheel_r[wi] - delta
+                        cf[n, CF_RLX], cf[n, CF_RLY], cf[n, CF_RPX], cf[n, CF_RPY] = qx - lx, qy - ly, qx - wx, qy - wy
+                        cf[n, CF_NX], cf[n, CF_NY], cf[n, CF_DELTA] = (qx - wx) / dist, (qy - wy) / dist, delta
+                        cf[n, CF_K], cf[n, CF_C], cf[n, CF_MU] = kr, cr, 0.0
+                        ci[n, 0], ci[n, 1], ci[n, 2], ci[n, 3] = b, w, K_TREAD, -1
+                    n += 1
+        # --- sprocket teeth: the bushing on the front pin
+        if sp < 0:
+            continue
+        sx, sy = q[sp, 0], q[sp, 1]
+        if (lx - sx) ** 2 + (ly - sy) ** 2 > link_reach * link_reach:
+            continue
+        xx = lx + cb * hp - sb * py  # pin centre
+        xy = ly + sb * hp + cb * py
+        dxs, dys = xx - sx, xy - sy
+        if dxs * dxs + dys * dys > pin_reach * pin_reach:
+            continue
+        ang = math.atan2(dys, dxs) - q[sp, 2]
+        s_near = int(math.floor(ang / dphi + 0.5))
+        beta = q[sp, 2] + s_near * dphi
+        cn, sn = math.cos(beta), math.sin(beta)
+        for ds in range(-1, 2):
+            if ds == 0:
+                erx, ery = cn, sn
+            else:  # cos, sin of beta + ds dphi
+                erx, ery = cn * cd - ds * sn * sd, sn * cd + ds * cn * sd
+            etx, ety = -ery, erx
+            t = dxs * etx + dys * ety
+            r = dxs * erx + dys * ery
+            space = (s_near + ds) % int(z)
+            for surf in range(3):  # 0 seat (own space only), 1 right flank, 2 left flank
+                if surf == 0:
+                    if ds != 0 or abs(t) > t0:
+                        continue
+                    delta, nt, nr, kind = rs - r, 0.0, 1.0, K_SEAT
+                    if delta >= rb:
+                        continue
+                else:
+                    if (ds == -1 and surf == 2) or (ds == 1 and surf == 1):
+                        continue  # of the neighbouring spaces only the flanks facing this bushing
+                    delta, nt, nr, kind = _flank_geom(t, r, 1.0 if surf == 1 else -1.0, t0, rs, rb, lf, ca, sa)
+                if delta <= 0.0:
+                    continue
+                if n < cap:
+                    nx, ny = nt * etx + nr * erx, nt * ety + nr * ery
+                    px, pyy = xx - nx * rb, xy - ny * rb  # bushing surface point
+                    cf[n, CF_RLX], cf[n, CF_RLY], cf[n, CF_RPX], cf[n, CF_RPY] = px - lx, pyy - ly, px - sx, pyy - sy
+                    cf[n, CF_NX], cf[n, CF_NY], cf[n, CF_DELTA] = nx, ny, delta
+                    cf[n, CF_K], cf[n, CF_C], cf[n, CF_MU] = ks, csp, 0.0
+                    ci[n, 0], ci[n, 1], ci[n, 2], ci[n, 3] = b, sp, kind, space
+                n += 1
     return n
 
 

@@ -151,7 +151,7 @@ def applied_forces(q, v, m, jb, jdamp, par, drive, ncont, cf, ci, Q):
 
 
 @njit(cache=True)
-def accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
+def accelerations(cs, v, W, jb, ju, jrow, db, drow, groups, aux, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
                   rhs, tmp):
     """Index-1 solve at (q, v) with S already factored in ``band``: lam, a (eq. 11)."""
     for b in range(W.shape[0]):
@@ -159,10 +159,10 @@ def accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body,
         tmp[b, 1] = W[b, 1] * Q[b, 1]
         tmp[b, 2] = W[b, 2] * Q[b, 2]
     joints.jac_times(g, ent_row, ent_body, tmp, lam)
-    joints.accel_rhs(q, v, jb, ju, jrow, db, drow, tau_dd, rhs)
+    joints.accel_rhs(cs, v, jb, ju, jrow, db, drow, tau_dd, rhs)
     for r in range(lam.shape[0]):
         lam[r] -= rhs[r]
-    banded.solve(band, groups, lam)
+    banded.solve(band, groups, aux, lam)
     joints.jac_t_times(g, ent_row, ent_body, lam, tmp)
     for b in range(W.shape[0]):
         a[b, 0] = W[b, 0] * (Q[b, 0] - tmp[b, 0])
@@ -171,36 +171,38 @@ def accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body,
 
 
 @njit(cache=True)
-def _collect(q, par, links, wheels, wheel_r, cf, ci):
+def _collect(q, cs, par, links, wheels, wheel_r, cf, ci):
     if par[P_CONTACTS] > 0.5:
-        return contact.collect(q, par, links, wheels, wheel_r, cf, ci)
+        return contact.collect(q, cs, par, links, wheels, wheel_r, cf, ci)
     return 0
 
 
 @njit(cache=True)
-def prepare(q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, groups, ent_row, ent_body, body_ptr,
-            body_ent, links, wheels, wheel_r, par, drive, cf, ci, ncont, ints, flts):
+def prepare(q, v, a, lam, g, band, aux, W, m, jb, ju, jdamp, jrow, db, drow, groups, row_hub, ent_row, ent_body,
+            body_ptr, body_ent, links, wheels, wheel_r, par, drive, cf, ci, ncont, ints, flts):
     """Factor S at q and compute the consistent accelerations of (q, v). Returns a status code."""
     nb = W.shape[0]
     nd = db.shape[0]
     nr = lam.shape[0]
     tau, tau_d, tau_dd = np.zeros(max(nd, 1)), np.zeros(max(nd, 1)), np.zeros(max(nd, 1))
     drive_targets(drive, nd, tau, tau_d, tau_dd)
-    joints.jacobian_entries(q, jb, ju, db, g)
-    banded.assemble(g, ent_row, body_ptr, body_ent, W, band)
-    bad = banded.factor(band, groups)
+    cs = np.empty((nb, 2))
+    joints.trig(q, cs)
+    joints.jacobian_entries(cs, jb, ju, db, g)
+    banded.assemble(g, ent_row, body_ptr, body_ent, W, row_hub, band)
+    bad = banded.factor(band, groups, aux, W)
     if bad >= 0:
         ints[I_STATUS] = S_SINGULAR
         ints[I_BODY] = bad
         return S_SINGULAR
-    n = _collect(q, par, links, wheels, wheel_r, cf, ci)
+    n = _collect(q, cs, par, links, wheels, wheel_r, cf, ci)
     if n > cf.shape[0]:
         ints[I_STATUS] = S_OVERFLOW
         return S_OVERFLOW
     ncont[0] = n
     Q = np.zeros((nb, 3))
     applied_forces(q, v, m, jb, jdamp, par, drive, n, cf, ci, Q)
-    accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
+    accelerations(cs, v, W, jb, ju, jrow, db, drow, groups, aux, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
                   np.zeros(nr), np.zeros((nb, 3)))
     return S_OK
 
@@ -248,8 +250,8 @@ def _check(q, v, par, links, ncont, cf, ci, ints, flts):
 
 
 @njit(cache=True)
-def advance(nsteps, q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, groups, ent_row, ent_body,
-            body_ptr, body_ent, links, wheels, wheel_r, par, drive, cf, ci, ncont, ints, flts):
+def advance(nsteps, q, v, a, lam, g, band, aux, W, m, jb, ju, jdamp, jrow, db, drow, groups, row_hub, ent_row,
+            ent_body, body_ptr, body_ent, links, wheels, wheel_r, par, drive, cf, ci, ncont, ints, flts):
     """Integrate ``nsteps`` RATTLE steps in place (see module docstring). Returns a status code
     (``S_OK`` or the divergence that stopped it; ``ints``/``flts`` say where)."""
     nb = W.shape[0]
@@ -264,6 +266,7 @@ def advance(nsteps, q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, 
     tmp = np.empty((nb, 3))
     C = np.empty(nr)
     rhs = np.empty(nr)
+    cs = np.empty((nb, 2))
     tau, tau_d, tau_dd = np.zeros(max(nd, 1)), np.zeros(max(nd, 1)), np.zeros(max(nd, 1))
     for _ in range(nsteps):
         t1 = flts[F_T] + h
@@ -277,7 +280,8 @@ def advance(nsteps, q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, 
         # position projection along M^-1 Cq(q0)^T with the factor of S(q0)
         converged = False
         for it in range(maxit + 1):
-            joints.residual(q, jb, ju, jrow, db, drow, tau, C)
+            joints.trig(q, cs)
+            joints.residual(q, cs, jb, ju, jrow, db, drow, tau, C)
             err = 0.0
             for r in range(nr):
                 err = max(err, abs(C[r]))
@@ -291,7 +295,7 @@ def advance(nsteps, q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, 
                 break
             if it == maxit:
                 break
-            banded.solve(band, groups, C)
+            banded.solve(band, groups, aux, C)
             joints.jac_t_times(g, ent_row, ent_body, C, tmp)
             for b in range(nb):
                 for k in range(3):
@@ -309,15 +313,15 @@ def advance(nsteps, q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, 
         for b in range(nb):
             for k in range(3):
                 vh[b, k] = (q[b, k] - q0[b, k]) / h
-        # new Jacobian and factor at q1
-        joints.jacobian_entries(q, jb, ju, db, g)
-        banded.assemble(g, ent_row, body_ptr, body_ent, W, band)
-        bad = banded.factor(band, groups)
+        # new Jacobian and factor at q1 (cs is the trig of q1 from the last residual)
+        joints.jacobian_entries(cs, jb, ju, db, g)
+        banded.assemble(g, ent_row, body_ptr, body_ent, W, row_hub, band)
+        bad = banded.factor(band, groups, aux, W)
         if bad >= 0:
             ints[I_STATUS] = S_SINGULAR
             ints[I_BODY] = bad
             return S_SINGULAR
-        n = _collect(q, par, links, wheels, wheel_r, cf, ci)
+        n = _collect(q, cs, par, links, wheels, wheel_r, cf, ci)
         if n > cf.shape[0]:
             ints[I_STATUS] = S_OVERFLOW
             ints[I_BODY] = -1
@@ -337,16 +341,58 @@ def advance(nsteps, q, v, a, lam, g, band, W, m, jb, ju, jdamp, jrow, db, drow, 
         joints.velocity_rhs(jrow, drow, tau_d, rhs)
         for r in range(nr):
             C[r] -= rhs[r]
-        banded.solve(band, groups, C)
+        banded.solve(band, groups, aux, C)
         joints.jac_t_times(g, ent_row, ent_body, C, tmp)
         for b in range(nb):
             for k in range(3):
                 v[b, k] -= W[b, k] * tmp[b, k]
         # consistent accelerations, multipliers and contact forces of (q1, v1)
         applied_forces(q, v, m, jb, jdamp, par, drive, n, cf, ci, Q)
-        accelerations(q, v, W, jb, ju, jrow, db, drow, groups, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
+        accelerations(cs, v, W, jb, ju, jrow, db, drow, groups, aux, g, ent_row, ent_body, band, Q, tau_dd, lam, a,
                       rhs, tmp)
         st = _check(q, v, par, links, n, cf, ci, ints, flts)
         if st != S_OK:
             return st
     return S_OK
+
+
+@njit(cache=True)
+def export(q, v, a, lam, jb, jrow, ncont, cf, ci):
+    """Snapshot columns of the current instant as fresh arrays: bodies (9, nb) = x y theta vx vy
+    omega ax ay alpha; contacts (6, n) = px py (link frame) fx fy normal_force penetration and
+    contact ids (3, n) = link body, partner body, kind; joints (4, nj) = fx fy (reaction on body_i,
+    ground frame) fx_local fy_local (body_i frame)."""
+    nb = q.shape[0]
+    bodies = np.empty((9, nb))
+    for b in range(nb):
+        for k in range(3):
+            bodies[k, b] = q[b, k]
+            bodies[3 + k, b] = v[b, k]
+            bodies[6 + k, b] = a[b, k]
+    n = ncont[0]
+    con = np.empty((6, n))
+    cid = np.empty((3, n), np.int64)
+    for c in range(n):
+        b = ci[c, 0]
+        cb, sb = math.cos(q[b, 2]), math.sin(q[b, 2])
+        rx, ry = cf[c, contact.CF_RLX], cf[c, contact.CF_RLY]
+        con[0, c] = cb * rx + sb * ry
+        con[1, c] = -sb * rx + cb * ry
+        con[2, c] = cf[c, contact.CF_FX]
+        con[3, c] = cf[c, contact.CF_FY]
+        con[4, c] = cf[c, contact.CF_FN]
+        con[5, c] = cf[c, contact.CF_DELTA]
+        cid[0, c] = b
+        cid[1, c] = ci[c, 1]
+        cid[2, c] = ci[c, 2]
+    nj = jb.shape[0]
+    jf = np.empty((4, nj))
+    for k in range(nj):
+        fx, fy = -lam[jrow[k]], -lam[jrow[k] + 1]
+        th = q[jb[k, 0], 2]
+        c, s = math.cos(th), math.sin(th)
+        jf[0, k] = fx
+        jf[1, k] = fy
+        jf[2, k] = c * fx + s * fy
+        jf[3, k] = -s * fx + c * fy
+    return bodies, con, cid, jf

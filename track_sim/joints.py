@@ -27,14 +27,23 @@ from numba import njit
 
 
 @njit(cache=True)
-def jacobian_entries(q, jb, ju, db, g):
-    """Fill ``g`` (ne, 3): the Jacobian entries at positions ``q`` (nb, 3)."""
+def trig(q, cs):
+    """``cs[b] = (cos theta_b, sin theta_b)``: computed once per configuration, shared by the
+    Jacobian, the right-hand sides and the contacts."""
+    for b in range(q.shape[0]):
+        cs[b, 0] = math.cos(q[b, 2])
+        cs[b, 1] = math.sin(q[b, 2])
+
+
+@njit(cache=True)
+def jacobian_entries(cs, jb, ju, db, g):
+    """Fill ``g`` (ne, 3): the Jacobian entries at the configuration whose trig is ``cs``."""
     nj = jb.shape[0]
     for k in range(nj):
         for side in range(2):
             b = jb[k, side]
             ux, uy = ju[k, 2 * side], ju[k, 2 * side + 1]
-            c, s = math.cos(q[b, 2]), math.sin(q[b, 2])
+            c, s = cs[b, 0], cs[b, 1]
             ax = c * ux - s * uy  # A u
             ay = s * ux + c * uy
             sg = 1.0 if side == 0 else -1.0
@@ -57,12 +66,13 @@ def jacobian_entries(q, jb, ju, db, g):
 
 
 @njit(cache=True)
-def residual(q, jb, ju, jrow, db, drow, tau, out):
-    """Constraint violation ``C(q, t)`` into ``out`` (nrows,); ``tau`` (nd,) driver targets at t."""
+def residual(q, cs, jb, ju, jrow, db, drow, tau, out):
+    """Constraint violation ``C(q, t)`` into ``out`` (nrows,); ``cs`` the trig of q, ``tau`` (nd,)
+    the driver targets at t."""
     for k in range(jb.shape[0]):
         i, j = jb[k, 0], jb[k, 1]
-        ci, si = math.cos(q[i, 2]), math.sin(q[i, 2])
-        cj, sj = math.cos(q[j, 2]), math.sin(q[j, 2])
+        ci, si = cs[i, 0], cs[i, 1]
+        cj, sj = cs[j, 0], cs[j, 1]
         r = jrow[k]
         out[r] = (q[i, 0] + ci * ju[k, 0] - si * ju[k, 1]) - (q[j, 0] + cj * ju[k, 2] - sj * ju[k, 3])
         out[r + 1] = (q[i, 1] + si * ju[k, 0] + ci * ju[k, 1]) - (q[j, 1] + sj * ju[k, 2] + cj * ju[k, 3])
@@ -71,12 +81,12 @@ def residual(q, jb, ju, jrow, db, drow, tau, out):
 
 
 @njit(cache=True)
-def accel_rhs(q, v, jb, ju, jrow, db, drow, tau_dd, out):
+def accel_rhs(cs, v, jb, ju, jrow, db, drow, tau_dd, out):
     """Right-hand side ``Qd`` of ``Cq q'' = Qd`` (quadratic velocity terms, driver accelerations)."""
     for k in range(jb.shape[0]):
         i, j = jb[k, 0], jb[k, 1]
-        ci, si = math.cos(q[i, 2]), math.sin(q[i, 2])
-        cj, sj = math.cos(q[j, 2]), math.sin(q[j, 2])
+        ci, si = cs[i, 0], cs[i, 1]
+        cj, sj = cs[j, 0], cs[j, 1]
         wi2, wj2 = v[i, 2] * v[i, 2], v[j, 2] * v[j, 2]
         r = jrow[k]
         out[r] = (ci * ju[k, 0] - si * ju[k, 1]) * wi2 - (cj * ju[k, 2] - sj * ju[k, 3]) * wj2

@@ -93,9 +93,10 @@ class Model:
     ent_body: np.ndarray
     body_ptr: np.ndarray
     body_ent: np.ndarray
-    groups: np.ndarray  # (ng, 3) = (first row, end row, half bandwidth)
+    groups: np.ndarray  # (ng, 4) = (first row, end row, half bandwidth, hub body or -1), see banded
+    row_hub: np.ndarray  # (nrows,) hub body of the row's star group, or -1
     nrows: int
-    bw_max: int
+    bw_max: int  # band array width - 1
     links: np.ndarray  # body indices of the track links (chain order), may be empty
     wheels: np.ndarray  # body indices of the tread wheels (idler, rollers), may be empty
     wheel_r: np.ndarray  # their tread radii (m)
@@ -170,6 +171,7 @@ def build_model(W, m, joints, drivers, row_order, links=(), wheels=(), wheel_r=(
     for e, b in enumerate(ent_body):
         if moving[b]:
             body_ent_lists[b].append(e)
+    body_ent_lists = [sorted(lst, key=lambda e: ent_row[e]) for lst in body_ent_lists]
     body_ptr = np.zeros(nb + 1, np.int64)
     body_ptr[1:] = np.cumsum([len(x) for x in body_ent_lists])
     body_ent = np.array([e for x in body_ent_lists for e in x], np.int64)
@@ -184,14 +186,58 @@ def build_model(W, m, joints, drivers, row_order, links=(), wheels=(), wheel_r=(
                 if gid[r1] != gid[r2]:
                     raise ValueError(f"rows {r1} and {r2} couple through a body but are in different groups")
                 groups[gid[r1]][2] = max(groups[gid[r1]][2], abs(int(r1) - int(r2)))
-    groups = np.array(groups, np.int64).reshape(-1, 3)
+    hubs = [_star_hub(g, jb, ju, db, jrow, drow, ent_row, ent_body, moving) for g in groups]
+    groups = np.array([[*g, h] for g, h in zip(groups, hubs, strict=True)], np.int64).reshape(-1, 4)
+    row_hub = -np.ones(r, np.int64)
+    for s, e, _, h in groups:
+        row_hub[s:e] = h
+    bw_banded = [g[2] for g in groups if g[3] < 0]
+    width = max([*bw_banded, 3 if (groups[:, 3] >= 0).any() else 0, 0])
     return Model(
         W=W, m=np.ascontiguousarray(m, float), jb=jb, ju=ju,
         jdamp=np.zeros(nj) if jdamp is None else np.ascontiguousarray(jdamp, float),
         db=db, jrow=jrow, drow=drow, ent_row=ent_row, ent_body=ent_body, body_ptr=body_ptr,
-        body_ent=body_ent, groups=groups, nrows=r, bw_max=int(groups[:, 2].max()) if len(groups) else 0,
+        body_ent=body_ent, groups=groups, row_hub=row_hub, nrows=r, bw_max=int(width),
         links=np.asarray(links, np.int64), wheels=np.asarray(wheels, np.int64),
         wheel_r=np.asarray(wheel_r, float), par=np.zeros(N_PAR) if par is None else par)
+
+
+def _star_hub(group, jb, ju, db, jrow, drow, ent_row, ent_body, moving) -> int:
+    """The hub body if the group is a star (see :mod:`track_sim.banded`), else -1: one moving body
+    touches every row, and each other moving body touches its rows only through constant,
+    mutually orthogonal unit entries (a revolute joint at its centre of mass, or an angle driver)."""
+    s, e, _ = group
+    rows = set(range(s, e))
+    if len(rows) < 4:
+        return -1
+    touching: dict[int, set] = {}
+    for row, body in zip(ent_row, ent_body, strict=True):
+        if row in rows and moving[body]:
+            touching.setdefault(int(body), set()).add(int(row))
+    hubs = [b for b, rs in touching.items() if rs == rows]
+    if len(hubs) != 1:
+        return -1
+    hub = hubs[0]
+    coords: dict[int, list] = {}
+    for k in range(jb.shape[0]):
+        if jrow[k] not in rows:
+            continue
+        for side in range(2):
+            b = int(jb[k, side])
+            if b == hub or not moving[b]:
+                continue
+            if np.any(ju[k, 2 * side:2 * side + 2] != 0.0):
+                return -1  # not at the centre of mass: entries depend on theta and couple rows
+            coords.setdefault(b, []).extend([0, 1])
+    for d in range(db.shape[0]):
+        if drow[d] not in rows:
+            continue
+        for b in db[d]:
+            if int(b) != hub and moving[b]:
+                coords.setdefault(int(b), []).append(2)
+    if any(len(c) != len(set(c)) for c in coords.values()):
+        return -1
+    return hub
 
 
 def interleaved(n: int) -> list[int]:

@@ -20,8 +20,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from track_sim import dynamics as dyn
-from track_sim.contact import CF_DELTA, CF_FN, CF_FX, CF_FY, CF_RLX, CF_RLY
-from track_sim.joints import joint_reactions
 from track_sim.model import D_ACC, D_AMAX, D_CMD, D_MODE, D_OMEGA, D_W0
 from track_sim.system import MultibodySystem
 from track_sim.vehicle import Vehicle
@@ -29,6 +27,9 @@ from track_sim.vehicle import Vehicle
 __all__ = ["Simulator", "Snapshot"]
 
 CONTACT_KINDS = ("ground", "tread", "seat", "flank", "tip")
+_BODY_KEYS = ("body_id", "x", "y", "theta", "vx", "vy", "omega", "ax", "ay", "alpha")
+_CONTACT_KEYS = ("link_id", "partner_id", "px", "py", "fx", "fy", "normal_force", "penetration")
+_JOINT_KEYS = ("body_i", "body_j", "fx", "fy", "fx_local", "fy_local")
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,9 @@ class Simulator:
         self.system = MultibodySystem(vehicle.model, vehicle.q0, self._dt, drive=vehicle.drive_state())
         self._assembled = self.system.state_copy()
         self._settled: dict | None = None
+        self._body_ids = vehicle.body_ids.copy()
+        self._body_i = (vehicle.model.jb[:, 0] + 1).astype(np.uint16)
+        self._body_j = (vehicle.model.jb[:, 1] + 1).astype(np.uint16)
 
     # --- properties ------------------------------------------------------------------------------
     @property
@@ -191,30 +195,20 @@ class Simulator:
                 yield self.snapshot()
 
     def snapshot(self) -> Snapshot:
-        """The current instant as a :class:`Snapshot` (copies)."""
-        s = self.system
-        q, v, a = s.q, s.v, s.a
-        bodies = {"body_id": self.vehicle.body_ids.copy(),
-                  "x": q[:, 0].copy(), "y": q[:, 1].copy(), "theta": q[:, 2].copy(),
-                  "vx": v[:, 0].copy(), "vy": v[:, 1].copy(), "omega": v[:, 2].copy(),
-                  "ax": a[:, 0].copy(), "ay": a[:, 1].copy(), "alpha": a[:, 2].copy()}
-        n = int(s.ncont[0])
-        cf, ci = s.cf[:n], s.ci[:n]
-        th = q[ci[:, 0], 2]
-        c, sn = np.cos(th), np.sin(th)
-        rx, ry = cf[:, CF_RLX], cf[:, CF_RLY]
-        contacts = {"link_id": (ci[:, 0] + 1).astype(np.uint16), "partner_id": (ci[:, 1] + 1).astype(np.uint16),
-                    "px": c * rx + sn * ry, "py": -sn * rx + c * ry,
-                    "fx": cf[:, CF_FX].copy(), "fy": cf[:, CF_FY].copy(),
-                    "normal_force": cf[:, CF_FN].copy(), "penetration": cf[:, CF_DELTA].copy()}
-        m = self.vehicle.model
-        fx, fy, fxl, fyl = joint_reactions(q, m.jb, m.jrow, s.lam)
-        jointsd = {"body_i": (m.jb[:, 0] + 1).astype(np.uint16), "body_j": (m.jb[:, 1] + 1).astype(np.uint16),
-                   "fx": fx, "fy": fy, "fx_local": fxl, "fy_local": fyl}
-        torque = -float(s.lam[m.drow[0]]) if m.drow.size else 0.0
-        return Snapshot(t=s.t, step=s.step, bodies=bodies, contacts=contacts, joints=jointsd,
-                        contact_kind=ci[:, 2].copy(), sprocket_speed=float(s.drive[D_OMEGA]),
-                        sprocket_speed_command=self.sprocket_speed_command, drive_torque=torque)
+        """The current instant as a :class:`Snapshot` (fresh arrays; one compiled export)."""
+        s, m = self.system, self.vehicle.model
+        bodies, con, cid, jf = dyn.export(s.q, s.v, s.a, s.lam, m.jb, m.jrow, s.ncont, s.cf, s.ci)
+        ids = (cid[:2] + 1).astype(np.uint16)
+        d = s.drive
+        mode = int(d[D_MODE])
+        return Snapshot(
+            t=float(s.flts[dyn.F_T]), step=int(s.ints[dyn.I_STEP]),
+            bodies=dict(zip(_BODY_KEYS, (self._body_ids.copy(), *bodies), strict=True)),
+            contacts=dict(zip(_CONTACT_KEYS, (ids[0], ids[1], *con), strict=True)),
+            joints=dict(zip(_JOINT_KEYS, (self._body_i.copy(), self._body_j.copy(), *jf), strict=True)),
+            contact_kind=cid[2], sprocket_speed=float(d[D_OMEGA]),
+            sprocket_speed_command=float(d[D_CMD] if mode == 2 else (d[D_W0] if mode == 1 else 0.0)),
+            drive_torque=-float(s.lam[m.drow[0]]) if m.drow.size else 0.0)
 
     def __repr__(self) -> str:
         return f"Simulator(t={self.t:.4f} s, step={self.step}, dt={self._dt:g} s, dof={self.dof})"

@@ -12,7 +12,7 @@ from track_sim.contact import N_CF
 from track_sim.errors import SimulationDiverged
 from track_sim.model import MAX_CONTACTS, N_DRIVE, Model
 
-_STATE_KEYS = ("q", "v", "a", "lam", "g", "band", "drive", "cf", "ci", "ncont", "ints", "flts")
+_STATE_KEYS = ("q", "v", "a", "lam", "g", "band", "aux", "drive", "cf", "ci", "ncont", "ints", "flts")
 
 
 class MultibodySystem:
@@ -31,6 +31,7 @@ class MultibodySystem:
         self.lam = np.zeros(model.nrows)
         self.g = np.zeros((model.ent_row.shape[0], 3))
         self.band = np.zeros((model.nrows, model.bw_max + 1))
+        self.aux = np.zeros((model.groups.shape[0], 9))
         self.drive = np.zeros(N_DRIVE) if drive is None else np.array(drive, float)
         self.cf = np.zeros((MAX_CONTACTS, N_CF))
         self.ci = np.zeros((MAX_CONTACTS, 4), np.int64)
@@ -44,9 +45,9 @@ class MultibodySystem:
     # --- kernels ---------------------------------------------------------------------------------
     def _args(self):
         m = self.model
-        return (self.q, self.v, self.a, self.lam, self.g, self.band, m.W, m.m, m.jb, m.ju, m.jdamp, m.jrow, m.db,
-                m.drow, m.groups, m.ent_row, m.ent_body, m.body_ptr, m.body_ent, m.links, m.wheels, m.wheel_r,
-                m.par, self.drive, self.cf, self.ci, self.ncont, self.ints, self.flts)
+        return (self.q, self.v, self.a, self.lam, self.g, self.band, self.aux, m.W, m.m, m.jb, m.ju, m.jdamp, m.jrow,
+                m.db, m.drow, m.groups, m.row_hub, m.ent_row, m.ent_body, m.body_ptr, m.body_ent, m.links, m.wheels,
+                m.wheel_r, m.par, self.drive, self.cf, self.ci, self.ncont, self.ints, self.flts)
 
     def prepare(self) -> None:
         """Factor S and compute consistent accelerations/forces of the current (q, v)."""
@@ -116,5 +117,7 @@ class MultibodySystem:
         td = np.zeros_like(tau)
         tdd = np.zeros_like(tau)
         dyn.drive_targets(self.drive, nd, tau, td, tdd)
-        joints.residual(self.q, m.jb, m.ju, m.jrow, m.db, m.drow, tau, C)
+        cs = np.zeros((m.nb, 2))
+        joints.trig(self.q, cs)
+        joints.residual(self.q, cs, m.jb, m.ju, m.jrow, m.db, m.drow, tau, C)
         return float(np.max(np.abs(C))) if C.size else 0.0
