@@ -284,7 +284,9 @@ def advance(nsteps, q, v, a, lam, g, band, aux, W, m, jb, ju, jdamp, jrow, db, d
             joints.residual(q, cs, jb, ju, jrow, db, drow, tau, C)
             err = 0.0
             for r in range(nr):
-                err = max(err, abs(C[r]))
+                e = abs(C[r])
+                if e > err or e != e:  # a NaN sticks (max() would drop it)
+                    err = e
             if not math.isfinite(err):
                 break
             if err < tol:

@@ -19,10 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from track_sim import analysis
 from track_sim import dynamics as dyn
 from track_sim.model import D_ACC, D_AMAX, D_CMD, D_MODE, D_OMEGA, D_W0
 from track_sim.system import MultibodySystem
-from track_sim.vehicle import Vehicle
+from track_sim.vehicle import LOWER_ROLLERS, Vehicle
 
 __all__ = ["Simulator", "Snapshot"]
 
@@ -68,6 +69,7 @@ class Simulator:
         self.system = MultibodySystem(vehicle.model, vehicle.q0, self._dt, drive=vehicle.drive_state())
         self._assembled = self.system.state_copy()
         self._settled: dict | None = None
+        self.settle_report: dict = {}
         self._body_ids = vehicle.body_ids.copy()
         self._body_i = (vehicle.model.jb[:, 0] + 1).astype(np.uint16)
         self._body_j = (vehicle.model.jb[:, 1] + 1).astype(np.uint16)
@@ -135,13 +137,16 @@ class Simulator:
         return float(self.system.ints[dyn.I_ITERS]) / n, int(self.system.ints[dyn.I_MAXITERS])
 
     # --- control ---------------------------------------------------------------------------------
-    def settle(self) -> None:
+    def settle(self) -> dict:
         """Run the settle phase from the assembled state (gravity, sprocket held, no drawbar) for
         ``simulation.settle_time``; then t = 0, step = 0, drive profile armed; the state is cached
-        for :meth:`reset`. A second call just restores the cached state."""
+        for :meth:`reset`. A second call just restores the cached state. Returns (and keeps as
+        ``settle_report``) the settled figures: ``ground_force_ratio`` (sum of vertical ground
+        forces / total weight), ``pretension`` (N, mean upper-span tension), ``span_tensions``
+        (N, per region), ``roller_loads`` (N, normal force per lower roller 5..11)."""
         if self._settled is not None:
             self.reset()
-            return
+            return self.settle_report
         s = self.system
         s.restore(self._assembled)
         drive = s.drive.copy()
@@ -154,6 +159,16 @@ class Simulator:
         s.ints[:] = 0
         s.prepare()
         self._settled = s.state_copy()
+        snap = self.snapshot()
+        c = snap.contacts
+        weight = self.vehicle.total_mass * self.vehicle.cfg.simulation.gravity
+        spans = analysis.span_tensions(self.vehicle, snap)
+        self.settle_report = {
+            "ground_force_ratio": float(c["fy"][c["partner_id"] == 1].sum() / weight),
+            "pretension": spans["upper"], "span_tensions": spans,
+            "roller_loads": {int(r): float(c["normal_force"][c["partner_id"] == r].sum()) for r in LOWER_ROLLERS},
+            "pin_gaps": analysis.pin_gaps(self.vehicle, snap)}
+        return self.settle_report
 
     def reset(self) -> None:
         """Back to the settled initial state (or the assembled one if never settled)."""
@@ -169,10 +184,16 @@ class Simulator:
         d[D_ACC] = dyn.drive_command_acc(d, self._dt)
         self.system.prepare()
 
+    def span_tensions(self) -> dict[str, float]:
+        """Mean chain tension (N) per region now (sprocket, upper, idler, ground, lower)."""
+        return analysis.span_tensions(self.vehicle, self.snapshot())
+
     def state_copy(self) -> dict:
+        """Deep copy of the complete state (positions ... drive, counters), for :meth:`restore`."""
         return self.system.state_copy()
 
     def restore(self, state: dict) -> None:
+        """Return to a state from :meth:`state_copy` (instant)."""
         self.system.restore(state)
 
     # --- running ---------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from track_sim import assembly
-from track_sim.config import load_vehicle_config
+from track_sim.config import ConfigError, load_vehicle_config
 from track_sim.model import (
     D_MODE,
     D_RAMP,
@@ -94,7 +94,7 @@ class Vehicle:
     """
 
     def __init__(self, cfg, sha256: str = "", path: str | None = None):
-        self.cfg, self.sha256, self.path = cfg, sha256, path
+        self.cfg, self.sha256, self.path = cfg, sha256, path  # path first: errors name the file
         self._build()
 
     @classmethod
@@ -126,7 +126,10 @@ class Vehicle:
             _, _, _, a0, sweep = path.arc_of(0)
             return a0 + sweep - 0.5 * dphi - 2.0 * dphi
 
-        wrap = assembly.solve_closure(circles, c.idler.position[0], p, n_links, 0, first_pin_angle)
+        try:
+            wrap = assembly.solve_closure(circles, c.idler.position[0], p, n_links, 0, first_pin_angle)
+        except ValueError as e:
+            raise ConfigError(self.path or "<config>", "idler.position", f"exact wrap failed: {e}") from None
         idler_x = wrap.idler_x + c.idler.pretension_offset
         poses = assembly.link_poses(wrap.pins, ch.pin_y)
         # chassis height: lowest grouser tip drop_height above the ground
