@@ -36,20 +36,26 @@ def revolution_time(veh: Vehicle) -> float:
     return c.chain.links * c.chain.pitch / v + 0.5 * c.drive.ramp_time
 
 
-def bench_run(veh: Vehicle, dt: float, every: int | None) -> dict:
-    sim = Simulator(veh, dt=dt)
-    sim.settle()
+def bench_run(veh: Vehicle, dt: float, every: int | None, repeat: int = 1) -> dict:
+    """One revolution after settling; the best wall time of ``repeat`` runs (the machine is shared:
+    the minimum is the least disturbed)."""
     duration = revolution_time(veh)
     nsteps = int(round(duration / dt))
-    t0 = time.perf_counter()
-    if every is None:
-        sim.advance(nsteps)
-        nsnap = 0
-    else:
-        nsnap = sum(1 for _ in sim.run(duration, every=every))
-    wall = time.perf_counter() - t0
+    walls = []
+    for _ in range(repeat):
+        sim = Simulator(veh, dt=dt)
+        sim.settle()
+        t0 = time.perf_counter()
+        if every is None:
+            sim.advance(nsteps)
+            nsnap = 0
+        else:
+            nsnap = sum(1 for _ in sim.run(duration, every=every))
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls)
     return {"sim_s": nsteps * dt, "wall_s": wall, "rtf": nsteps * dt / wall, "steps_s": nsteps / wall,
             "us_step": wall / nsteps * 1e6, "snapshots": nsnap, "skips": sim.skip_count,
+            "median_wall_s": float(np.median(walls)),
             "viol": sim.max_constraint_violation, "iters": sim.projection_iterations}
 
 
@@ -73,10 +79,16 @@ def _loop_entries(cs, jb, ju, db, g, n):
 
 
 @njit
-def _loop_assemble_factor(g, ent_row, body_ptr, body_ent, W, row_hub, band, groups, aux, n):
+def _loop_copy_factor(band0, band, groups, aux, W, n):
     for _ in range(n):
-        banded.assemble(g, ent_row, body_ptr, body_ent, W, row_hub, band)
+        band[:, :] = band0
         banded.factor(band, groups, aux, W)
+
+
+@njit
+def _loop_copy(band0, band, n):
+    for _ in range(n):
+        band[:, :] = band0
 
 
 @njit
@@ -129,6 +141,8 @@ def profile(veh: Vehicle, dt: float, n: int = 20000) -> list[tuple[str, float, f
     C = np.zeros(m.nrows)
     tau = np.zeros(1)
     band = s.band.copy()
+    band0 = np.zeros_like(band)
+    banded.assemble(s.g, m.ent_row, m.body_ptr, m.body_ent, m.W, m.row_hub, band0)
     aux = s.aux.copy()
     x = np.ones(m.nrows)
     out = np.zeros(m.nrows)
@@ -139,15 +153,15 @@ def profile(veh: Vehicle, dt: float, n: int = 20000) -> list[tuple[str, float, f
     ints, flts = s.ints.copy(), s.flts.copy()
     mean_it = sim.projection_iterations[0] if sim.step else 1.0
     parts = [
-        ("trig (cos, sin of 54 angles)", lambda k: _loop_trig(s.q, cs, k), 1.0 + mean_it),
+        ("trig (cos, sin of 54 angles)", lambda k: _loop_trig(s.q, cs, k), 1.0),
         ("constraint residual C(q)", lambda k: _loop_residual(s.q, cs, m.jb, m.ju, m.jrow, m.db, m.drow, tau, C, k),
          1.0 + mean_it),
         ("Jacobian entries", lambda k: _loop_entries(cs, m.jb, m.ju, m.db, s.g, k), 1.0),
         ("assemble S = Cq M^-1 Cq^T", lambda k: _loop_assemble(s.g, m.ent_row, m.body_ptr, m.body_ent, m.W, m.row_hub,
                                                                  band, k),
          1.0),
-        ("assemble + factor", lambda k: _loop_assemble_factor(s.g, m.ent_row, m.body_ptr, m.body_ent, m.W, m.row_hub,
-                                                               band, m.groups, aux, k), 0.0),
+        ("factor + copy", lambda k: _loop_copy_factor(band0, band, m.groups, aux, m.W, k), 0.0),
+        ("copy", lambda k: _loop_copy(band0, band, k), 0.0),
         ("structured solve (banded chain + Woodbury chassis)", lambda k: _loop_solve(s.band, m.groups, s.aux, x, k),
          2.0 + mean_it),
         ("Cq x and Cq^T lam", lambda k: _loop_jac(s.g, m.ent_row, m.ent_body, s.v, out, s.lam, outq, k),
@@ -165,9 +179,10 @@ def profile(veh: Vehicle, dt: float, n: int = 20000) -> list[tuple[str, float, f
         t0 = time.perf_counter()
         f(n)
         res.append((name, (time.perf_counter() - t0) / n * 1e6, per_step))
-    # the factor alone = (assemble + factor) - assemble
+    # the factor alone = (copy + factor) - copy
     res[4] = ("factor (banded Cholesky of the chain block, Woodbury 3x3 of the chassis block)",
-              res[4][1] - res[3][1], 1.0)
+              res[4][1] - res[5][1], 1.0)
+    del res[5]
     return res, nc
 
 
@@ -218,6 +233,7 @@ def main() -> None:
     ap.add_argument("--config", default=str(REPO / "config" / "vehicle.yaml"))
     ap.add_argument("--dt", type=float, default=None, help="time step (default: simulation.dt of the config)")
     ap.add_argument("--every", type=int, default=10, help="snapshot every N steps in run (b)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per row; the best is shown (median in brackets)")
     ap.add_argument("--dt-study", action="store_true")
     ap.add_argument("--no-profile", action="store_true")
     args = ap.parse_args()
@@ -226,12 +242,13 @@ def main() -> None:
     bench_run(veh, dt, 100)  # warm-up: loads/compiles the cached kernels
     print(f"# track_sim speed: full model (54 bodies, {veh.dof} DOF), dt = {dt:g} s, one track revolution"
           f" ({revolution_time(veh):.2f} s sim) after settling; one core\n")
-    print("| run | sim time (s) | wall (s) | RTF | steps/s | us/step | snapshots |")
+    print(f"| run (best of {args.repeat}) | sim time (s) | wall (s) [median] | RTF | steps/s | us/step | snapshots |")
     print("|---|---|---|---|---|---|---|")
     runs = (("kernel only (sim.advance)", None), (f"sim.run(every={args.every}) with Snapshots", args.every))
     for label, every in runs:
-        r = bench_run(veh, dt, every)
-        print(f"| {label} | {r['sim_s']:.2f} | {r['wall_s']:.3f} | {r['rtf']:.1f} | {r['steps_s']:.0f} |"
+        r = bench_run(veh, dt, every, args.repeat)
+        print(f"| {label} | {r['sim_s']:.2f} | {r['wall_s']:.3f} [{r['median_wall_s']:.3f}] | {r['rtf']:.1f} |"
+              f" {r['steps_s']:.0f} |"
               f" {r['us_step']:.1f} | {r['snapshots']} |")
     print(f"\nmax constraint violation after projection {r['viol']:.1e} m; projection iterations mean/max "
           f"{r['iters'][0]:.2f}/{r['iters'][1]}; tooth skips {r['skips']}")

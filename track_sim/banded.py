@@ -97,17 +97,18 @@ def factor(band, groups, aux, W):
             continue
         for j in range(s, e):
             acc = band[j, 0]
-            for k in range(max(s, j - bw), j):
-                acc -= band[j, j - k] * band[j, j - k]
+            for d in range(1, min(bw, j - s) + 1):
+                acc -= band[j, d] * band[j, d]
             if not acc > 0.0:
                 return j
             inv = 1.0 / math.sqrt(acc)
             band[j, 0] = inv
-            for i in range(j + 1, min(e, j + bw + 1)):
-                acc = band[i, i - j]
-                for k in range(max(s, i - bw), j):
-                    acc -= band[i, i - k] * band[j, j - k]
-                band[i, i - j] = acc * inv
+            for di in range(1, min(bw, e - 1 - j) + 1):  # rows i = j + di below the pivot
+                i = j + di
+                acc = band[i, di]
+                for dj in range(1, min(bw - di, j - s) + 1):  # columns k = j - dj >= max(s, i - bw)
+                    acc -= band[i, di + dj] * band[j, dj]
+                band[i, di] = acc * inv
     return -1
 
 

@@ -18,6 +18,15 @@ Frames (used everywhere in the project):
 * chain joints: joint (n, n+1) acts at link n's front pin and link n+1's rear pin; its
   JointForces entry has ``body_i = n, body_j = n+1`` (and ``54, 13``). Wheel joints have
   ``body_i`` = the wheel (3-12), ``body_j = 2`` (chassis), at the wheel centre.
+* contact points (ContactForces ``px, py``, link frame): sprocket teeth act on the bushing of the
+  link's *front* pin (so the bushing of joint (n, n+1) belongs to link n), at the bushing surface
+  point ``pin centre - bushing_radius * normal``; rollers and idler on the running surface
+  ``y = rail_y, |x| <= rail_half_length`` at the closest point to the wheel centre; the ground on
+  the grouser tips ``(grouser_x[k], grouser_y)``. ``fx, fy`` is the force on the link.
+* link balance (what the FE side can rely on): for link n at one instant,
+  ``m a = sum of its contact forces + F(n, n+1) at the front pin - F(n-1, n) at the rear pin
+  + m g``, and ``J alpha`` = the moments of those about the centre of mass plus the pin damping
+  ``c (omega_{n+1} - omega_n) + c (omega_{n-1} - omega_n)`` (``simulation.pin_damping``).
 
 Loading returns a :class:`track_twin.config.Section` tree; :func:`load_vehicle_config` also runs
 the cross-field checks (chain pitch twice the tooth pitch, pitch diameter consistent with the

@@ -279,8 +279,8 @@ def advance(nsteps, q, v, a, lam, g, band, aux, W, m, jb, ju, jdamp, jrow, db, d
         drive_targets(drive, nd, tau, tau_d, tau_dd)
         # position projection along M^-1 Cq(q0)^T with the factor of S(q0)
         converged = False
+        joints.trig(q, cs)
         for it in range(maxit + 1):
-            joints.trig(q, cs)
             joints.residual(q, cs, jb, ju, jrow, db, drow, tau, C)
             err = 0.0
             for r in range(nr):
@@ -301,7 +301,9 @@ def advance(nsteps, q, v, a, lam, g, band, aux, W, m, jb, ju, jdamp, jrow, db, d
             joints.jac_t_times(g, ent_row, ent_body, C, tmp)
             for b in range(nb):
                 for k in range(3):
-                    q[b, k] -= W[b, k] * tmp[b, k]
+                    tmp[b, k] *= -W[b, k]
+                    q[b, k] += tmp[b, k]
+            joints.trig_update(q, tmp, cs)
         flts[F_T] = t1
         ints[I_STEP] += 1
         if not converged:

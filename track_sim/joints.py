@@ -36,6 +36,22 @@ def trig(q, cs):
 
 
 @njit(cache=True)
+def trig_update(q, dq, cs):
+    """Trig of ``q`` after the small step ``dq`` (nb, 3) from a configuration whose trig is ``cs``:
+    the rotation by d theta to first order when |d theta| < 1e-8 (then exact to rounding: the
+    neglected d theta^2 / 2 < 1e-16), else recomputed."""
+    for b in range(q.shape[0]):
+        d = dq[b, 2]
+        if abs(d) < 1e-8:
+            c, s = cs[b, 0], cs[b, 1]
+            cs[b, 0] = c - s * d
+            cs[b, 1] = s + c * d
+        else:
+            cs[b, 0] = math.cos(q[b, 2])
+            cs[b, 1] = math.sin(q[b, 2])
+
+
+@njit(cache=True)
 def jacobian_entries(cs, jb, ju, db, g):
     """Fill ``g`` (ne, 3): the Jacobian entries at the configuration whose trig is ``cs``."""
     nj = jb.shape[0]
