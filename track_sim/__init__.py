@@ -8,9 +8,9 @@
 
 Modules, one idea each: ``assembly`` (exact wrap, closure), ``model`` (flat arrays, parameter
 layout), ``joints`` (constraints, Jacobian), ``banded`` (structured solve), ``contact`` (sprocket
-teeth, treads, ground), ``dynamics`` (EOM, RATTLE step, drive), ``system`` (state + kernels),
-``vehicle`` (config -> model), ``simulator`` (settle, drive, runs, snapshots), ``analysis``
-(tensions, spans, engagement), ``errors``.
+teeth, treads, ground), ``drive`` (sprocket profile / commanded speed), ``dynamics`` (EOM, RATTLE
+step), ``system`` (state + kernels), ``vehicle`` (config -> model), ``simulator`` (settle, drive,
+runs, snapshots), ``analysis`` (tensions, spans, engagement, link balance), ``errors``.
 """
 
 from track_sim import _kernel_cache

@@ -13,7 +13,7 @@ import hashlib
 import os
 from pathlib import Path
 
-KERNEL_SOURCES = ("banded.py", "contact.py", "dynamics.py", "joints.py", "model.py")
+KERNEL_SOURCES = ("banded.py", "contact.py", "drive.py", "dynamics.py", "joints.py", "model.py")
 
 
 def _cache_dirs(pkg: Path) -> list[Path]:

@@ -39,17 +39,9 @@ import numpy as np
 from numba import njit
 
 from track_sim import banded, contact, joints
+from track_sim.drive import drive_advance, drive_targets
 from track_sim.model import (
-    D_ACC,
-    D_AMAX,
-    D_CMD,
-    D_MODE,
     D_OMEGA,
-    D_PHI,
-    D_RAMP,
-    D_REL0,
-    D_T0,
-    D_W0,
     K_SEAT,
     P_CHASSIS_BODY,
     P_CONTACTS,
@@ -64,6 +56,8 @@ from track_sim.model import (
     P_TOL,
 )
 
+__all__ = ["prepare", "advance", "export", "applied_forces", "accelerations"]
+
 S_OK, S_NAN, S_PENETRATION, S_SPEED, S_PROJECTION, S_SINGULAR, S_OVERFLOW = range(7)
 STATUS_NAMES = ("ok", "nan", "penetration", "speed", "constraint projection", "singular constraints",
                 "contact buffer overflow")
@@ -75,56 +69,6 @@ N_COUNTERS = 9
 # float scalars: time, dt, status value, max constraint violation after projection (this run)
 F_T, F_DT, F_VALUE, F_MAXVIOL = range(4)
 N_SCALARS = 4
-
-
-@njit(cache=True)
-def drive_set_time(drive, t):
-    """Profile mode: phi, omega, acc of the cosine ramp ``omega = w0 (1 - cos(pi tau / T)) / 2``."""
-    tau = t - drive[D_T0]
-    w0, T = drive[D_W0], drive[D_RAMP]
-    if tau <= 0.0:
-        drive[D_PHI], drive[D_OMEGA], drive[D_ACC] = 0.0, 0.0, 0.0
-    elif tau < T:
-        drive[D_PHI] = 0.5 * w0 * (tau - T / math.pi * math.sin(math.pi * tau / T))
-        drive[D_OMEGA] = 0.5 * w0 * (1.0 - math.cos(math.pi * tau / T))
-        drive[D_ACC] = 0.5 * w0 * math.pi / T * math.sin(math.pi * tau / T)
-    else:
-        drive[D_PHI] = 0.5 * w0 * T + w0 * (tau - T)
-        drive[D_OMEGA] = w0
-        drive[D_ACC] = 0.0
-
-
-@njit(cache=True)
-def drive_command_acc(drive, h):
-    """Command mode: the acceleration for the next step, bounded by a_max, landing exactly on the
-    commanded speed."""
-    need = (drive[D_CMD] - drive[D_OMEGA]) / h
-    amax = drive[D_AMAX]
-    return min(max(need, -amax), amax)
-
-
-@njit(cache=True)
-def drive_advance(drive, t1, h):
-    mode = int(drive[D_MODE])
-    if mode == 1:
-        drive_set_time(drive, t1)
-    elif mode == 2:
-        acc = drive[D_ACC]
-        drive[D_PHI] += drive[D_OMEGA] * h + 0.5 * acc * h * h
-        drive[D_OMEGA] += acc * h
-        drive[D_ACC] = drive_command_acc(drive, h)
-    else:
-        drive[D_OMEGA] = 0.0
-        drive[D_ACC] = 0.0
-
-
-@njit(cache=True)
-def drive_targets(drive, nd, tau, tau_d, tau_dd):
-    """Driver 0 is the sprocket: ``theta_3 - theta_2 = rel0 - phi`` (forward = clockwise)."""
-    if nd > 0:
-        tau[0] = drive[D_REL0] - drive[D_PHI]
-        tau_d[0] = -drive[D_OMEGA]
-        tau_dd[0] = -drive[D_ACC]
 
 
 @njit(cache=True)

@@ -21,6 +21,7 @@ import numpy as np
 
 from track_sim import analysis
 from track_sim import dynamics as dyn
+from track_sim.drive import drive_command_acc
 from track_sim.model import D_ACC, D_AMAX, D_CMD, D_MODE, D_OMEGA, D_W0
 from track_sim.system import MultibodySystem
 from track_sim.vehicle import LOWER_ROLLERS, Vehicle
@@ -181,7 +182,7 @@ class Simulator:
         d[D_MODE] = 2.0
         d[D_CMD] = float(omega)
         d[D_AMAX] = float(self.vehicle.cfg.drive.max_acceleration)
-        d[D_ACC] = dyn.drive_command_acc(d, self._dt)
+        d[D_ACC] = drive_command_acc(d, self._dt)
         self.system.prepare()
 
     def span_tensions(self) -> dict[str, float]:

@@ -9,6 +9,7 @@ import numpy as np
 
 from track_sim import dynamics as dyn
 from track_sim.contact import N_CF
+from track_sim.drive import drive_targets
 from track_sim.errors import SimulationDiverged
 from track_sim.model import MAX_CONTACTS, N_DRIVE, Model
 
@@ -116,7 +117,7 @@ class MultibodySystem:
         tau = np.zeros(max(nd, 1))
         td = np.zeros_like(tau)
         tdd = np.zeros_like(tau)
-        dyn.drive_targets(self.drive, nd, tau, td, tdd)
+        drive_targets(self.drive, nd, tau, td, tdd)
         cs = np.zeros((m.nb, 2))
         joints.trig(self.q, cs)
         joints.residual(self.q, cs, m.jb, m.ju, m.jrow, m.db, m.drow, tau, C)
