@@ -263,7 +263,7 @@ def main() -> None:
                 print(f"| {name} | {us:.2f} | {k:.2f} | {us * k:.2f} | {us * k / total * 100:.0f} % |")
         print(f"| sum of parts | | | {total:.1f} | |")
     if args.dt_study:
-        dt_study(veh, [1e-4, 2e-4, 4e-4, 8e-4])
+        dt_study(veh, [1e-4, 2e-4, 3e-4, 4e-4, 6e-4, 8e-4])
 
 
 if __name__ == "__main__":

@@ -22,7 +22,8 @@ Frames (used everywhere in the project):
   link's *front* pin (so the bushing of joint (n, n+1) belongs to link n), at the bushing surface
   point ``pin centre - bushing_radius * normal``; rollers and idler on the running surface
   ``y = rail_y, |x| <= rail_half_length`` at the closest point to the wheel centre; the ground on
-  the grouser tips ``(grouser_x[k], grouser_y)``. ``fx, fy`` is the force on the link.
+  the grouser tips ``(grouser_x[k], grouser_y)``. ``fx, fy`` is the force on the link. An entry
+  is listed for every penetrating point; its force is 0 while the damping term would pull.
 * link balance (what the FE side can rely on): for link n at one instant,
   ``m a = sum of its contact forces + F(n, n+1) at the front pin - F(n-1, n) at the rear pin
   + m g``, and ``J alpha`` = the moments of those about the centre of mass plus the pin damping
@@ -63,7 +64,8 @@ VEHICLE_SCHEMA = {
         "ramp_time": Param(float, "s", gt=0.0, le=60.0, doc="smooth ramp from rest to sprocket_speed"),
         "max_acceleration": Param(float, "rad/s^2", gt=0.0, le=1.0e3,
                                   doc="bound on the sprocket acceleration when following commands"),
-        "drawbar_force": Param(float, "N", ge=0.0, le=1.0e6, doc="resisting force on the chassis while driving"),
+        "drawbar_force": Param(float, "N", ge=0.0, le=1.0e6,
+                               doc="resisting force on the chassis (at its centre of mass, along -x) while driving"),
         "drawbar_speed_scale": Param(float, "rad/s", gt=0.0, le=10.0,
                                      doc="drawbar = -F w / sqrt(w^2 + scale^2) of the drive speed w: "
                                          "zero at rest, full when driving"),
