@@ -137,7 +137,7 @@ class Vehicle:
         for _x, y, th in poses:
             cs, sn = math.cos(th), math.sin(th)
             tips += [y + sn * gx + cs * ch.grouser_y for gx in ch.grouser_x]
-        height = c.simulation.drop_height - min(tips)
+        height = float(c.simulation.drop_height - min(tips))
 
         nb = 12 + n_links
         names = {GROUND: "ground", CHASSIS: "chassis", SPROCKET: "sprocket", IDLER: "idler"}
