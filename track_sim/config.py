@@ -18,6 +18,16 @@ Frames (used everywhere in the project):
 * chain joints: joint (n, n+1) acts at link n's front pin and link n+1's rear pin; its
   JointForces entry has ``body_i = n, body_j = n+1`` (and ``54, 13``). Wheel joints have
   ``body_i`` = the wheel (3-12), ``body_j = 2`` (chassis), at the wheel centre.
+* contact points (ContactForces ``px, py``, link frame): sprocket teeth act on the bushing of the
+  link's *front* pin (so the bushing of joint (n, n+1) belongs to link n), at the bushing surface
+  point ``pin centre - bushing_radius * normal``; rollers and idler on the running surface
+  ``y = rail_y, |x| <= rail_half_length`` at the closest point to the wheel centre; the ground on
+  the grouser tips ``(grouser_x[k], grouser_y)``. ``fx, fy`` is the force on the link. An entry
+  is listed for every penetrating point; its force is 0 while the damping term would pull.
+* link balance (what the FE side can rely on): for link n at one instant,
+  ``m a = sum of its contact forces + F(n, n+1) at the front pin - F(n-1, n) at the rear pin
+  + m g``, and ``J alpha`` = the moments of those about the centre of mass plus the pin damping
+  ``c (omega_{n+1} - omega_n) + c (omega_{n-1} - omega_n)`` (``simulation.pin_damping``).
 
 Loading returns a :class:`track_twin.config.Section` tree; :func:`load_vehicle_config` also runs
 the cross-field checks (chain pitch twice the tooth pitch, pitch diameter consistent with the
@@ -43,6 +53,10 @@ VEHICLE_SCHEMA = {
                              doc="rotational damping of each chain pin (relative rotation rate)"),
         "max_penetration": Param(float, "m", gt=0.0, le=0.5, doc="a contact deeper than this diverged"),
         "max_speed": Param(float, "m/s", gt=0.0, le=1.0e3, doc="a body faster than this diverged"),
+        "projection_tolerance": Param(float, "m", gt=0.0, le=1.0e-6,
+                                      doc="position projection: iterate until every constraint |C| < this"),
+        "projection_iterations": Param(int, "-", ge=1, le=100,
+                                       doc="position projection: more Newton iterations than this diverged"),
     },
     "drive": {
         "sprocket_speed": Param(float, "rad/s", ge=0.0, le=50.0,
@@ -50,7 +64,11 @@ VEHICLE_SCHEMA = {
         "ramp_time": Param(float, "s", gt=0.0, le=60.0, doc="smooth ramp from rest to sprocket_speed"),
         "max_acceleration": Param(float, "rad/s^2", gt=0.0, le=1.0e3,
                                   doc="bound on the sprocket acceleration when following commands"),
-        "drawbar_force": Param(float, "N", ge=0.0, le=1.0e6, doc="resisting force on the chassis while driving"),
+        "drawbar_force": Param(float, "N", ge=0.0, le=1.0e6,
+                               doc="resisting force on the chassis (at its centre of mass, along -x) while driving"),
+        "drawbar_speed_scale": Param(float, "rad/s", gt=0.0, le=10.0,
+                                     doc="drawbar = -F w / sqrt(w^2 + scale^2) of the drive speed w: "
+                                         "zero at rest, full when driving"),
     },
     "chassis": {
         "mass": Param(float, "kg", gt=0.0, le=1.0e6),
@@ -79,7 +97,8 @@ VEHICLE_SCHEMA = {
         "inertia": Param(float, "kg m^2", gt=0.0, le=1.0e5),
         "flank_angle": Param(float, "deg", ge=0.0, lt=80.0, doc="flank inclination from the radial direction"),
         "flank_height": Param(float, "m", gt=0.0, le=0.5, doc="radial height of the flanks above the seat"),
-        "seat_clearance": Param(float, "m", ge=0.0, le=0.05, doc="seat radius minus bushing radius"),
+        "seat_clearance": Param(float, "m", ge=0.0, le=0.05,
+                                doc="gap between each flank and a bushing seated at the seat radius"),
     },
     "idler": {
         "position": Param(list, "m", length=2, ge=-20.0, le=20.0,
@@ -113,6 +132,8 @@ VEHICLE_SCHEMA = {
         "friction": Param(float, "-", ge=0.0, le=2.0, doc="Coulomb coefficient, ground"),
         "friction_slip_speed": Param(float, "m/s", gt=0.0, le=10.0,
                                      doc="regularisation: mu v / sqrt(v^2 + eps^2)"),
+        "search_margin": Param(float, "m", ge=0.0, le=1.0,
+                               doc="candidate detection: bounding circles grown by this before exact tests"),
     },
 }
 

@@ -1,0 +1,259 @@
+"""Continuous contact forces on the track links (paper section 5, eq. 1): ``F = k delta + c delta'``,
+never pulling (``F >= 0``), parameters per contact pair.
+
+Three kinds of pairs, each with cheap candidate detection (a bounding-circle test before any
+geometry):
+
+* **sprocket teeth vs bushings.** Every link carries the bushing of its *front* pin, at
+  ``(+pitch/2, pin_y)`` in its frame (so the bushing of joint (n, n+1) belongs to link n). The
+  tooth space ``s`` (0..z-1) is centred at the sprocket angle ``theta_3 + s 2 pi / z``. In its local
+  frame (t tangential, r radial from the sprocket centre) the three surfaces of Figure 8 are
+  straight lines: the *seat* ``r = R_seat - r_b`` (a bushing whose pin centre is at the seat radius
+  ``R_seat = p / (2 sin(2 pi / z))`` touches it), and the *left* and *right flanks*, inclined by
+  ``flank_angle`` from the radial direction, ``flank_height`` tall, ``seat_clearance`` away from a
+  seated bushing. A flank ends in a sharp tip, handled as a point (a rounded tip of zero radius).
+  A bushing is tested against its nearest space and the flanks of both neighbours, so several
+  teeth can touch several pins at once. Penetration of a bushing (radius r_b) into a surface
+  line is ``r_b - distance(pin centre, line)``.
+* **rollers and idler vs the running surface.** The running surface of a link is the segment
+  ``y = rail_y, |x| <= rail_half_length`` (link frame) with rounded ends of zero radius; the
+  penetration is ``R - distance(wheel centre, segment)``, counted only with the wheel on the inner
+  side. Frictionless (the paper gives no friction there), so the wheels get no torque.
+* **ground vs grouser tips.** The ground is the line ``y = 0``; each of the three tips
+  ``(grouser_x[k], grouser_y)`` penetrates by ``-y_tip``. Friction is Coulomb, regularised near
+  zero slip: ``f_t = -mu f_n v_t / sqrt(v_t^2 + eps^2)`` (``eps = friction_slip_speed``): smooth,
+  no stick state, and within 1 % of Coulomb above ~7 eps of slip speed.
+
+Reported per contact point: link, partner, the point on the link's surface (rail point, bushing
+surface point along the normal, grouser tip) in the link frame, the force on the link (ground
+frame), its normal component and the penetration.
+
+Buffers: ``cf`` (MAX_CONTACTS, 13) floats, columns ``CF_*``; ``ci`` (MAX_CONTACTS, 4) ints
+(link body, partner body, kind ``K_*``, tooth space or -1).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from track_sim.model import (
+    K_FLANK,
+    K_GROUND,
+    K_SEAT,
+    K_TIP,
+    K_TREAD,
+    P_BUSH,
+    P_CG,
+    P_CLEAR,
+    P_CR,
+    P_CS,
+    P_EPS,
+    P_FLANKA,
+    P_FLANKH,
+    P_GROUND,
+    P_GX0,
+    P_GY,
+    P_KG,
+    P_KR,
+    P_KS,
+    P_MARGIN,
+    P_MU,
+    P_PINY,
+    P_PITCH,
+    P_RAILH,
+    P_RAILY,
+    P_RSEAT,
+    P_SPROCKET_BODY,
+    P_TEETH,
+)
+
+# float buffer columns
+CF_RLX, CF_RLY, CF_RPX, CF_RPY, CF_NX, CF_NY, CF_DELTA, CF_K, CF_C, CF_MU, CF_FX, CF_FY, CF_FN = range(13)
+N_CF = 13
+
+
+@njit(cache=True)
+def _tread_geom(lx, ly, cb, sb, h, ry0, wx, wy, radius):
+    """Wheel (centre wx, wy; tread radius) against the running surface of a link at (lx, ly) with
+    axes (cb, sb). Returns (penetration, contact point x, y); penetration <= 0: no contact."""
+    ax = lx - cb * h - sb * ry0
+    ay = ly - sb * h + cb * ry0
+    tau = (wx - ax) * cb + (wy - ay) * sb
+    if tau < 0.0:
+        tau = 0.0
+    elif tau > 2.0 * h:
+        tau = 2.0 * h
+    qx, qy = ax + tau * cb, ay + tau * sb
+    dx, dy = qx - wx, qy - wy
+    dist = math.sqrt(dx * dx + dy * dy)
+    if dist >= radius or dist == 0.0:
+        return -1.0, qx, qy
+    if (wx - qx) * (-sb) + (wy - qy) * cb <= 0.0:  # the wheel must be on the link's inner (+y) side
+        return -1.0, qx, qy
+    return radius - dist, qx, qy
+
+
+@njit(cache=True)
+def _flank_geom(t, r, sg, t0, rs, rb, lf, ca, sa):
+    """Bushing centre at (t, r) in a tooth space's local frame against its flank on side sg (+1
+    right, -1 left). Returns (penetration, normal t, normal r, kind); penetration <= 0: none."""
+    bt, br = sg * t0, rs - rb  # flank base point; direction (sg sa, ca); normal (-sg ca, sa)
+    lt, lr = t - bt, r - br
+    u = sg * sa * lt + ca * lr
+    if u < 0.0:
+        return -1.0, 0.0, 0.0, K_FLANK
+    if u <= lf:
+        dist = -sg * ca * lt + sa * lr
+        if dist < -rb:  # far behind the flank: the bushing is in the next space, not in this tooth
+            return -1.0, 0.0, 0.0, K_FLANK
+        return rb - dist, -sg * ca, sa, K_FLANK
+    vt, vr = t - (bt + lf * sg * sa), r - (br + lf * ca)  # beyond the flank: its tip, a point
+    dist = math.sqrt(vt * vt + vr * vr)
+    if dist == 0.0:
+        return -1.0, 0.0, 0.0, K_TIP
+    return rb - dist, vt / dist, vr / dist, K_TIP
+
+
+@njit(cache=True)
+def collect(q, cs, par, links, wheels, wheel_r, cf, ci):
+    """Contact geometry of every active contact point at positions q (trig ``cs``); returns their
+    count (more than ``cf.shape[0]``: overflow, the extra ones are not stored)."""
+    cap = cf.shape[0]
+    n = 0
+    sp = int(par[P_SPROCKET_BODY])
+    ground = par[P_GROUND] > 0.5
+    margin = par[P_MARGIN]
+    h, ry0, hp, py = par[P_RAILH], par[P_RAILY], 0.5 * par[P_PITCH], par[P_PINY]
+    gy = par[P_GY]
+    kg, cg, mu = par[P_KG], par[P_CG], par[P_MU]
+    kr, cr = par[P_KR], par[P_CR]
+    ks, csp = par[P_KS], par[P_CS]
+    rail_reach = math.sqrt(h * h + ry0 * ry0) + margin
+    tip_reach = 0.0
+    for k in range(3):
+        tip_reach = max(tip_reach, math.sqrt(par[P_GX0 + k] ** 2 + gy * gy))
+    # sprocket constants
+    rb, rs = par[P_BUSH], par[P_RSEAT]
+    z = par[P_TEETH]
+    dphi = 2.0 * math.pi / z
+    ca, sa = math.cos(par[P_FLANKA]), math.sin(par[P_FLANKA])
+    cd, sd = math.cos(dphi), math.sin(dphi)
+    t0 = (rb + par[P_CLEAR] - rb * sa) / ca  # half width of the seat line
+    lf = par[P_FLANKH] / ca  # flank length
+    pin_reach = rs + par[P_FLANKH] + margin
+    link_reach = pin_reach + math.sqrt(hp * hp + py * py)
+    for li in range(links.shape[0]):
+        b = links[li]
+        lx, ly = q[b, 0], q[b, 1]
+        cb, sb = cs[b, 0], cs[b, 1]
+        # --- ground: three grouser tips
+        if ground and ly < tip_reach + margin:
+            for k in range(3):
+                gx = par[P_GX0 + k]
+                rx = cb * gx - sb * gy
+                ry = sb * gx + cb * gy
+                delta = -(ly + ry)
+                if delta > 0.0:
+                    if n < cap:
+                        cf[n, CF_RLX], cf[n, CF_RLY], cf[n, CF_RPX], cf[n, CF_RPY] = rx, ry, lx + rx, ly + ry
+                        cf[n, CF_NX], cf[n, CF_NY], cf[n, CF_DELTA] = 0.0, 1.0, delta
+                        cf[n, CF_K], cf[n, CF_C], cf[n, CF_MU] = kg, cg, mu
+                        ci[n, 0], ci[n, 1], ci[n, 2], ci[n, 3] = b, 0, K_GROUND, -1
+                    n += 1
+        # --- rollers and idler: the running surface
+        for wi in range(wheels.shape[0]):
+            w = wheels[wi]
+            wx, wy = q[w, 0], q[w, 1]
+            reach = wheel_r[wi] + rail_reach
+            if (lx - wx) ** 2 + (ly - wy) ** 2 < reach * reach:
+                delta, qx, qy = _tread_geom(lx, ly, cb, sb, h, ry0, wx, wy, wheel_r[wi])
+                if delta > 0.0:
+                    if n < cap:
+                        dist = wheel_r[wi] - delta
+                        cf[n, CF_RLX], cf[n, CF_RLY], cf[n, CF_RPX], cf[n, CF_RPY] = qx - lx, qy - ly, qx - wx, qy - wy
+                        cf[n, CF_NX], cf[n, CF_NY], cf[n, CF_DELTA] = (qx - wx) / dist, (qy - wy) / dist, delta
+                        cf[n, CF_K], cf[n, CF_C], cf[n, CF_MU] = kr, cr, 0.0
+                        ci[n, 0], ci[n, 1], ci[n, 2], ci[n, 3] = b, w, K_TREAD, -1
+                    n += 1
+        # --- sprocket teeth: the bushing on the front pin
+        if sp < 0:
+            continue
+        sx, sy = q[sp, 0], q[sp, 1]
+        if (lx - sx) ** 2 + (ly - sy) ** 2 > link_reach * link_reach:
+            continue
+        xx = lx + cb * hp - sb * py  # pin centre
+        xy = ly + sb * hp + cb * py
+        dxs, dys = xx - sx, xy - sy
+        if dxs * dxs + dys * dys > pin_reach * pin_reach:
+            continue
+        ang = math.atan2(dys, dxs) - q[sp, 2]
+        s_near = int(math.floor(ang / dphi + 0.5))
+        beta = q[sp, 2] + s_near * dphi
+        cn, sn = math.cos(beta), math.sin(beta)
+        for ds in range(-1, 2):
+            if ds == 0:
+                erx, ery = cn, sn
+            else:  # cos, sin of beta + ds dphi
+                erx, ery = cn * cd - ds * sn * sd, sn * cd + ds * cn * sd
+            etx, ety = -ery, erx
+            t = dxs * etx + dys * ety
+            r = dxs * erx + dys * ery
+            space = (s_near + ds) % int(z)
+            for surf in range(3):  # 0 seat (own space only), 1 right flank, 2 left flank
+                if surf == 0:
+                    if ds != 0 or abs(t) > t0:
+                        continue
+                    delta, nt, nr, kind = rs - r, 0.0, 1.0, K_SEAT
+                    if delta >= rb:
+                        continue
+                else:
+                    if (ds == -1 and surf == 2) or (ds == 1 and surf == 1):
+                        continue  # of the neighbouring spaces only the flanks facing this bushing
+                    delta, nt, nr, kind = _flank_geom(t, r, 1.0 if surf == 1 else -1.0, t0, rs, rb, lf, ca, sa)
+                if delta <= 0.0:
+                    continue
+                if n < cap:
+                    nx, ny = nt * etx + nr * erx, nt * ety + nr * ery
+                    px, pyy = xx - nx * rb, xy - ny * rb  # bushing surface point
+                    cf[n, CF_RLX], cf[n, CF_RLY], cf[n, CF_RPX], cf[n, CF_RPY] = px - lx, pyy - ly, px - sx, pyy - sy
+                    cf[n, CF_NX], cf[n, CF_NY], cf[n, CF_DELTA] = nx, ny, delta
+                    cf[n, CF_K], cf[n, CF_C], cf[n, CF_MU] = ks, csp, 0.0
+                    ci[n, 0], ci[n, 1], ci[n, 2], ci[n, 3] = b, sp, kind, space
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def forces(v, n, par, cf, ci, Q):
+    """Evaluate the ``n`` collected contacts at velocities v: store force columns and add the
+    generalised forces to Q (nb, 3), on the link and (reaction) on the partner."""
+    eps = par[P_EPS]
+    for c in range(n):
+        b, p = ci[c, 0], ci[c, 1]
+        rlx, rly, rpx, rpy = cf[c, CF_RLX], cf[c, CF_RLY], cf[c, CF_RPX], cf[c, CF_RPY]
+        vx = (v[b, 0] - v[b, 2] * rly) - (v[p, 0] - v[p, 2] * rpy)
+        vy = (v[b, 1] + v[b, 2] * rlx) - (v[p, 1] + v[p, 2] * rpx)
+        nx, ny = cf[c, CF_NX], cf[c, CF_NY]
+        ddot = -(nx * vx + ny * vy)
+        fn = cf[c, CF_K] * cf[c, CF_DELTA] + cf[c, CF_C] * ddot
+        if fn < 0.0:
+            fn = 0.0
+        fx, fy = fn * nx, fn * ny
+        mu = cf[c, CF_MU]
+        if mu > 0.0:
+            tx, ty = -ny, nx
+            vt = tx * vx + ty * vy
+            ft = -mu * fn * vt / math.sqrt(vt * vt + eps * eps)
+            fx += ft * tx
+            fy += ft * ty
+        cf[c, CF_FX] = fx
+        cf[c, CF_FY] = fy
+        cf[c, CF_FN] = fn
+        Q[b, 0] += fx
+        Q[b, 1] += fy
+        Q[b, 2] += rlx * fy - rly * fx
+        Q[p, 0] -= fx
+        Q[p, 1] -= fy
+        Q[p, 2] -= rpx * fy - rpy * fx
