@@ -1,0 +1,19 @@
+"""Live dashboards of a running twin (or a replay): a browser page and a Foxglove WebSocket server.
+
+One process (``track-twin dashboard``) holds:
+
+* :mod:`.bridge` — a thin rclpy node (one ``SingleThreadedExecutor`` in its own thread) that
+  subscribes with ``raw=True`` to the suite topics, feeds the dashboard topics into a
+  :class:`.state.DashboardState` and forwards the raw CDR bytes to Foxglove;
+* :mod:`.state` — the thread-safe aggregate the page is drawn from: latest track geometry and
+  stresses, time-binned min/max history (no peak lost to decimation), peak per link, alarms,
+  per-topic staleness, input lag statistics;
+* :mod:`.server` — the asyncio HTTP + WebSocket server: files of ``static/`` only (guarded
+  against traversal) and the ``/ws`` live feed at a fixed frame rate;
+* :mod:`.foxglove_server` — foxglove-sdk channels with ``ros2msg`` schemas (:mod:`.msgdef`) and
+  ``cdr`` encoding, sim time broadcast;
+* pure helpers without ROS: :mod:`.decimate` (bins, peaks), :mod:`.render` (colour map, track
+  geometry), :mod:`.alarms`;
+* :mod:`.synthetic` — a synthetic, physically shaped stream source for tests, benches and demos
+  (to be swapped for ``track-replay`` of a recorded bag).
+"""
