@@ -27,3 +27,15 @@ launcher:
 
 diagnostics:
   period: {value: 1.0, unit: s, source: "assumed: the usual 1 Hz of diagnostic_updater"}
+
+dashboard:
+  host: {value: 127.0.0.1, unit: "-", source: "assumed: loopback only; pass --host to expose the dashboard on purpose"}
+  port: {value: 8080, unit: "-", source: "assumed: a usual local web port"}
+  foxglove_port: {value: 8765, unit: "-", source: "assumed: the Foxglove WebSocket default port"}
+  frame_rate_hz: {value: 25.0, unit: Hz, source: "assumed: smooth to the eye, ~40x fewer frames than 1 kHz input"}
+  history_bin: {value: 0.01, unit: s, source: "assumed: 100 points/s in the plot; min and max kept per bin, so no peak is lost"}
+  history_window: {value: 30.0, unit: s, source: "assumed: a few track revolutions at high travel speed (~6 s each)"}
+  stale_after: {value: 2.0, unit: s, source: "assumed: 1000x the 2 ms state period; long enough to ride out a GC pause"}
+  alarm_fraction: {value: 0.5, unit: "-", source: "assumed: alarm at half of yield, a usual safety factor of 2 for steel structures"}
+  yield_strength: {value: 6.0e8, unit: Pa, source: "assumed: quenched and tempered boron steel of forged track links (35MnB class, ~600 MPa and up); the paper gives no strength"}
+  alarm_hold: {value: 3.0, unit: s, source: "assumed: a 1 ms spike stays readable on a 25 Hz page"}

@@ -43,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
     from track_twin.launch import add_up_command
 
     add_up_command(sub)
+    from track_twin.dashboard.cli import add_dashboard_command
+
+    add_dashboard_command(sub)
     return p
 
 

@@ -42,6 +42,18 @@ SUITE_SCHEMA = {
     "diagnostics": {
         "period": Param(float, "s", gt=0.0, le=60.0, doc="/diagnostics publishing period"),
     },
+    "dashboard": {
+        "host": Param(str, "-", doc="bind address of both servers; loopback unless you mean to expose them"),
+        "port": Param(int, "-", ge=0, le=65535, doc="HTTP + WebSocket port of the page; 0 = any free port"),
+        "foxglove_port": Param(int, "-", ge=0, le=65535, doc="Foxglove WebSocket server port; 0 = any free port"),
+        "frame_rate_hz": Param(float, "Hz", gt=0.0, le=60.0, doc="frames to the browser (latest state)"),
+        "history_bin": Param(float, "s", gt=0.0, le=1.0, doc="sim time per history point (min/max kept per bin)"),
+        "history_window": Param(float, "s", gt=0.0, le=600.0, doc="sim time of history held for the plot"),
+        "stale_after": Param(float, "s", gt=0.0, le=60.0, doc="a state topic silent this long is shown as silent"),
+        "alarm_fraction": Param(float, "-", gt=0.0, le=1.0, doc="stress alarm above this fraction of yield"),
+        "yield_strength": Param(float, "Pa", gt=0.0, le=5.0e9, doc="yield strength of the link material"),
+        "alarm_hold": Param(float, "s", ge=0.0, le=60.0, doc="a stress alarm stays listed this long after it cleared"),
+    },
 }
 
 

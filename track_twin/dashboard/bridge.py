@@ -1,0 +1,134 @@
+"""The dashboard's ROS side: a thin rclpy node between DDS and the dashboard's aggregate.
+
+It subscribes with ``raw=True`` (the wire bytes) to ``/track/link_stress``, ``/track/body_states``
+and ``/diagnostics``, deserialises them once for :class:`~track_twin.dashboard.state.DashboardState`
+and forwards the same bytes to the Foxglove server. The other suite topics are subscribed only
+while a Foxglove client subscribes to them (checked at 10 Hz), so a dashboard with no Foxglove
+client costs nothing for them. Each callback measures its input lag (wall clock now minus the
+DDS source timestamp) and counts lost messages from the publication sequence numbers.
+
+The node publishes its own health on /diagnostics (``dashboard: input``, ``dashboard: stress``,
+``dashboard: clients``) and ignores its own statuses when it reads /diagnostics back.
+
+Spin it with one ``SingleThreadedExecutor`` in its own thread (never the MultiThreadedExecutor
+of these wheels).
+"""
+
+from __future__ import annotations
+
+import time
+
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+from track_twin.convert import time_ns, to_columns
+from track_twin.dashboard.state import BODY_STATES, DIAGNOSTICS, LINK_STRESS, WATCHED, DashboardState
+from track_twin.diagnostics import ERROR, OK, WARN, DiagnosticsPublisher, HealthStatus
+from track_twin.topics import TOPICS, message_class, qos_profile, topic
+
+LAG_WARN_MS = 100.0
+
+
+class DashboardBridge(Node):
+    """Subscriptions, lag bookkeeping and health; all state lives in ``DashboardState``."""
+
+    def __init__(self, state: DashboardState, forwarder=None, diagnostics_period: float = 1.0,
+                 node_name: str = "dashboard"):
+        super().__init__(node_name)
+        self.state = state
+        self.fox = forwarder
+        self.health = HealthStatus(self.get_name())
+        self.health.set("input", OK, "waiting for the suite")
+        self._diag = DiagnosticsPublisher(self, self.health, diagnostics_period)
+        self._own_prefix = f"{self.get_name()}:"
+        self._types = {t.name: message_class(t.type_name) for t in TOPICS}
+        handlers = {LINK_STRESS: self._on_link_stress, BODY_STATES: self._on_body_states,
+                    DIAGNOSTICS: self._on_diagnostics}
+        self._subs = [self.create_subscription(self._types[name], name, handlers[name], qos_profile(name), raw=True)
+                      for name in WATCHED]
+        self._lazy: dict[str, object] = {}
+        self.browser_clients = 0  # set by the web server
+        if self.fox is not None:
+            self.create_timer(0.1, self._sync_foxglove_subscriptions)
+        self.create_timer(1.0, self._housekeeping)
+
+    # ---- callbacks ----------------------------------------------------------------------------
+    @staticmethod
+    def _lag_ms(info) -> float | None:
+        src = info.get("source_timestamp") if info else None
+        return (time.time_ns() - src) / 1e6 if src else None
+
+    def _forward(self, topic_name: str, data: bytes) -> None:
+        if self.fox is not None:
+            self.fox.forward(topic_name, data)
+
+    def _on_link_stress(self, data: bytes, info) -> None:
+        lag = self._lag_ms(info)
+        t0 = time.perf_counter()
+        msg = deserialize_message(data, self._types[LINK_STRESS])
+        self.state.on_link_stress(time_ns(msg.header.stamp) / 1e9, msg.step, to_columns(msg),
+                                  msg.quasi_static, msg.warmup)
+        self._forward(LINK_STRESS, data)
+        self.state.note_rx(LINK_STRESS, lag, info.get("publication_sequence_number"),
+                           (time.perf_counter() - t0) * 1e3)
+
+    def _on_body_states(self, data: bytes, info) -> None:
+        lag = self._lag_ms(info)
+        t0 = time.perf_counter()
+        msg = deserialize_message(data, self._types[BODY_STATES])
+        self.state.on_body_states(time_ns(msg.header.stamp) / 1e9, msg.step, to_columns(msg))
+        self._forward(BODY_STATES, data)
+        self.state.note_rx(BODY_STATES, lag, info.get("publication_sequence_number"),
+                           (time.perf_counter() - t0) * 1e3)
+
+    def _on_diagnostics(self, data: bytes, info) -> None:
+        msg = deserialize_message(data, self._types[DIAGNOSTICS])
+        statuses = [(s.level[0] if isinstance(s.level, bytes) else int(s.level), s.name, s.message)
+                    for s in msg.status]
+        self._forward(DIAGNOSTICS, data)
+        if statuses and all(name.startswith(self._own_prefix) for _, name, _ in statuses):
+            return  # our own (or another dashboard's) health: not a sign of the suite
+        self.state.on_diagnostics(statuses)
+        self.state.note_rx(DIAGNOSTICS, self._lag_ms(info))
+
+    # ---- timers -------------------------------------------------------------------------------
+    def _sync_foxglove_subscriptions(self) -> None:
+        """Subscribe to the Foxglove-only topics while a Foxglove client wants them."""
+        wanted = self.fox.wanted() - set(WATCHED)
+        for name in sorted(wanted - set(self._lazy)):
+            if name not in self._types:
+                continue
+            cb = (lambda data, n=name: self.fox.forward(n, data))
+            self._lazy[name] = self.create_subscription(self._types[name], name, cb, qos_profile(topic(name)),
+                                                        raw=True)
+        for name in sorted(set(self._lazy) - wanted):
+            self.destroy_subscription(self._lazy.pop(name))
+
+    def _housekeeping(self) -> None:
+        counts = {name: self.count_publishers(name) for name in WATCHED}
+        counts[DIAGNOSTICS] = max(0, counts[DIAGNOSTICS] - 1)  # our own publisher
+        self.state.set_publishers(counts)
+        frame = self.state.summary()
+        status, stats = frame["status"], frame["stats"]
+        worst_lag = max((s.get("p99_ms", 0.0) for k, s in stats.items() if isinstance(s, dict)), default=0.0)
+        lost = sum(d["lost"] for d in frame["topics"].values())
+        rates = ", ".join(f"{n.rsplit('/', 1)[-1]} {d['rate']:.0f} Hz" for n, d in frame["topics"].items())
+        if status["kind"] == "not_running":
+            self.health.set("input", OK, "waiting for the suite", publishers=sum(counts.values()))
+        elif status["kind"] != "live":
+            self.health.set("input", WARN, status["message"], lost=lost)
+        elif worst_lag > LAG_WARN_MS:
+            self.health.set("input", WARN, f"falling behind: input lag p99 {worst_lag:.0f} ms ({rates})",
+                            lag_p99_ms=worst_lag, lost=lost)
+        else:
+            self.health.set("input", OK, f"{rates}; lag p99 {worst_lag:.1f} ms", lag_p99_ms=worst_lag, lost=lost)
+        stress = [a for a in frame["alarms"] if a["source"] == "stress" and a["active"]]
+        if stress:
+            level = ERROR if any(a["level"] == "ERROR" for a in stress) else WARN
+            self.health.set("stress", level, f"{len(stress)} link(s) above the alarm: "
+                            + "; ".join(f"{a['name']}: {a['message']}" for a in stress[:3]))
+        else:
+            self.health.set("stress", OK, "every link below the alarm fraction of yield")
+        fox = len(self.fox.wanted()) if self.fox is not None else 0
+        self.health.set("clients", OK,
+                        f"{self.browser_clients} browser client(s), {fox} Foxglove topic subscription(s)")

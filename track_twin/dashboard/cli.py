@@ -1,0 +1,156 @@
+"""``track-twin dashboard``: the live page and the Foxglove WebSocket server in one process.
+
+Threads: the main thread runs the asyncio web server; one ``SingleThreadedExecutor`` spins the
+bridge node in its own thread; foxglove-sdk runs its server on its own (Rust) threads. Both
+servers bind to the suite YAML's ``dashboard.host`` (127.0.0.1) unless ``--host`` says otherwise.
+On start it prints one line per server (``dashboard: http://HOST:PORT/``, ``foxglove:
+ws://HOST:PORT``); SIGINT/SIGTERM stop it cleanly (exit 0). A failure of the ROS thread stops the
+process with exit code 1 rather than leaving a page that silently stops updating.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import signal
+import sys
+import threading
+
+from track_twin.paths import default_config
+
+
+def add_dashboard_command(subparsers) -> argparse.ArgumentParser:
+    """Register ``track-twin dashboard`` on the sub-parsers of ``track_twin.cli.build_parser``."""
+    s = subparsers.add_parser("dashboard", help="live stress page and Foxglove WebSocket server",
+                              description=__doc__.splitlines()[0])
+    s.add_argument("--port", type=int, default=None, help="page port (default: suite YAML dashboard.port; 0 = any)")
+    s.add_argument("--host", default=None, help="bind address of both servers (default: dashboard.host, loopback)")
+    s.add_argument("--foxglove-port", type=int, default=None, help="Foxglove server port (default: "
+                   "dashboard.foxglove_port; 0 = any)")
+    s.add_argument("--no-foxglove", action="store_true", help="run the page only")
+    s.add_argument("--params", default=str(default_config("suite.yaml")), help="suite parameter YAML")
+    s.add_argument("--vehicle", default=None, help="vehicle YAML (default: the suite's sim_node.vehicle_config)")
+    s.add_argument("--ros-args", nargs=argparse.REMAINDER, default=[], help="arguments for rclpy")
+    s.set_defaults(func=run_dashboard)
+    return s
+
+
+def settings_from_config(suite_cfg, vehicle_cfg, node_name: str = "dashboard"):
+    """DashboardSettings from the loaded suite and vehicle configs."""
+    from track_twin.dashboard.state import DashboardSettings
+    from track_twin.robot_state import wheel_radii
+
+    d = suite_cfg.dashboard
+    return DashboardSettings(
+        half_pitch=vehicle_cfg.chain.pitch / 2.0, pin_y=vehicle_cfg.chain.pin_y,
+        wheel_radii=tuple(sorted(wheel_radii(vehicle_cfg).items())),
+        yield_strength=d.yield_strength, alarm_fraction=d.alarm_fraction, alarm_hold=d.alarm_hold,
+        history_bin=d.history_bin, history_window=d.history_window, stale_after=d.stale_after,
+        diagnostics_stale_after=3.0 * suite_cfg.diagnostics.period, node_name=node_name)
+
+
+def run_dashboard(args: argparse.Namespace) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from track_sim.config import load_vehicle_config
+    from track_twin.dashboard.bridge import DashboardBridge
+    from track_twin.dashboard.foxglove_server import FoxgloveForwarder
+    from track_twin.dashboard.server import DashboardServer
+    from track_twin.dashboard.state import DashboardState
+    from track_twin.params import check_override, load_suite_params, resolve_config_path
+
+    cfg, _ = load_suite_params(args.params)
+    d = cfg.dashboard
+    host = check_override("dashboard", "host", args.host, "--host") if args.host is not None else d.host
+    port = check_override("dashboard", "port", args.port, "--port") if args.port is not None else d.port
+    fox_port = (check_override("dashboard", "foxglove_port", args.foxglove_port, "--foxglove-port")
+                if args.foxglove_port is not None else d.foxglove_port)
+    vcfg, _ = load_vehicle_config(args.vehicle or resolve_config_path(cfg.sim_node.vehicle_config))
+    state = DashboardState(settings_from_config(cfg, vcfg))
+
+    fox = None
+    if not args.no_foxglove:
+        try:
+            fox = FoxgloveForwarder(host, fox_port)
+        except Exception as e:  # the SDK raises RuntimeError-like errors on bind failures
+            print(f"track-twin dashboard: cannot start the Foxglove server on {host}:{fox_port}: {e}",
+                  file=sys.stderr)
+            return 1
+
+    rclpy.init(args=["--ros-args", *args.ros_args] if args.ros_args else None)
+    node = DashboardBridge(state, fox, cfg.diagnostics.period)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    failure: list[BaseException] = []
+
+    async def serve() -> int:
+        loop = asyncio.get_running_loop()
+        stop = asyncio.Event()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, stop.set)
+
+        def spin() -> None:
+            try:
+                executor.spin()
+            except ExternalShutdownException:
+                pass
+            except BaseException as e:  # a callback raised: do not leave a frozen page behind
+                failure.append(e)
+            finally:
+                loop.call_soon_threadsafe(stop.set)
+
+        def clients(n: int) -> None:
+            node.browser_clients = n
+
+        hello = {"yield_mpa": d.yield_strength / 1e6, "alarm_fraction": d.alarm_fraction,
+                 "history_bin": d.history_bin, "history_window": d.history_window,
+                 "foxglove": None if fox is None else f"ws://{host}:{fox.port}"}
+        server = DashboardServer(state, host, port, d.frame_rate_hz, hello=hello, on_clients=clients)
+        try:
+            await server.start()
+        except OSError as e:
+            print(f"track-twin dashboard: cannot listen on {host}:{port}: {e.strerror or e}", file=sys.stderr)
+            return 1
+        thread = threading.Thread(target=spin, name="dashboard-ros", daemon=True)
+        thread.start()
+        shown = f"[{host}]" if ":" in host else host
+        print(f"dashboard: http://{shown}:{server.port}/", flush=True)
+        if fox is not None:
+            print(f"foxglove: ws://{shown}:{fox.port}", flush=True)
+        await stop.wait()
+        await server.close()
+        executor.shutdown(timeout_sec=2.0)
+        thread.join(timeout=5.0)
+        return 1 if failure else 0
+
+    try:
+        rc = asyncio.run(serve())
+    finally:
+        with contextlib.suppress(Exception):
+            node.destroy_node()
+        rclpy.try_shutdown()
+        if fox is not None:
+            fox.stop()
+    if failure:
+        print(f"track-twin dashboard: the ROS thread failed: {failure[0]!r}", file=sys.stderr)
+    return rc
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry (``python -m track_twin.dashboard.cli``), same options."""
+    from track_twin.config import ConfigError
+
+    p = argparse.ArgumentParser(prog="track-twin")
+    add_dashboard_command(p.add_subparsers(dest="command", required=True))
+    args = p.parse_args(["dashboard", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return run_dashboard(args)
+    except ConfigError as e:
+        print(f"track-twin dashboard: config error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
