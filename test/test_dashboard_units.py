@@ -369,5 +369,8 @@ def test_synthetic_stream_is_physically_shaped(config_dir):
     s1, s2, s3 = cols["s1"], cols["s2"], cols["s3"]
     np.testing.assert_allclose(np.sqrt(0.5 * ((s1 - s2) ** 2 + (s2 - s3) ** 2 + (s3 - s1) ** 2)), cols["von_mises"],
                                rtol=1e-9, atol=1.0)
+    tens = np.stack([np.stack([sxx, cols["sxy"], cols["szx"]], -1), np.stack([cols["sxy"], syy, cols["syz"]], -1),
+                     np.stack([cols["szx"], cols["syz"], szz], -1)], -2)
+    np.testing.assert_allclose(np.stack([s1, s2, s3], -1), np.linalg.eigvalsh(tens)[:, ::-1], rtol=1e-9, atol=1e-3)
     # links under rollers carry more than links on the upper span
     assert cols["von_mises"][ground].max() > 3 * cols["von_mises"][seg0 == 2].max()

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
@@ -27,10 +28,24 @@ from track_twin.diagnostics import ERROR, OK, WARN, DiagnosticsPublisher, Health
 from track_twin.topics import TOPICS, message_class, qos_profile, topic
 
 LAG_WARN_MS = 100.0
+READER_DEPTH = 2000
+"""History depth of the dashboard's own readers of the state streams: the suite's QoS (reliable,
+volatile, so it matches every publisher) with room for 2 s at 1 kHz, filled by the DDS threads
+while the Python thread is held up (GIL, GC, the OS scheduler), so a stall costs lag, not data."""
+
+
+def reader_qos(name: str):
+    """The suite QoS of ``name``, with a deeper history for the 1 kHz state streams."""
+    q = qos_profile(name)
+    if q.depth >= 100:
+        q.depth = max(q.depth, READER_DEPTH)
+    return q
 
 
 class DashboardBridge(Node):
     """Subscriptions, lag bookkeeping and health; all state lives in ``DashboardState``."""
+
+    DRAIN_MAX = 200  # messages taken per executor dispatch, beyond the dispatched one
 
     def __init__(self, state: DashboardState, forwarder=None, diagnostics_period: float = 1.0,
                  node_name: str = "dashboard"):
@@ -44,8 +59,10 @@ class DashboardBridge(Node):
         self._types = {t.name: message_class(t.type_name) for t in TOPICS}
         handlers = {LINK_STRESS: self._on_link_stress, BODY_STATES: self._on_body_states,
                     DIAGNOSTICS: self._on_diagnostics}
-        self._subs = [self.create_subscription(self._types[name], name, handlers[name], qos_profile(name), raw=True)
-                      for name in WATCHED]
+        self._subs = {}
+        for name in WATCHED:
+            self._subs[name] = self.create_subscription(self._types[name], name, self._draining(name, handlers[name]),
+                                                        reader_qos(name), raw=True)
         self._lazy: dict[str, object] = {}
         self.browser_clients = 0  # set by the web server
         if self.fox is not None:
@@ -53,6 +70,29 @@ class DashboardBridge(Node):
         self.create_timer(1.0, self._housekeeping)
 
     # ---- callbacks ----------------------------------------------------------------------------
+    def _draining(self, name: str, handle):
+        """A callback that handles its message, then takes and handles the messages already
+        waiting on the same subscription (up to ``DRAIN_MAX``). rclpy's executor costs ~0.2 ms
+        per dispatched message (a task per callback); draining makes the cost per wake-up, so a
+        burst is absorbed instead of backing up the reader queue."""
+
+        def callback(data: bytes, info) -> None:
+            handle(data, info)
+            sub = self._subs.get(name)
+            if sub is None:
+                return
+            for _ in range(self.DRAIN_MAX):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                except InvalidHandle:
+                    return
+                if taken is None:
+                    return
+                handle(*taken)
+
+        return callback
+
     @staticmethod
     def _lag_ms(info) -> float | None:
         src = info.get("source_timestamp") if info else None

@@ -128,6 +128,8 @@ def run_dashboard(args: argparse.Namespace) -> int:
     try:
         rc = asyncio.run(serve())
     finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # stopping already: a second Ctrl-C must not
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # interrupt the clean shutdown below
         with contextlib.suppress(Exception):
             node.destroy_node()
         rclpy.try_shutdown()

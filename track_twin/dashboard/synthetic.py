@@ -141,17 +141,32 @@ def stress_tensor(g: BeltGeometry, bodies: dict, seg: np.ndarray, t: float, rng)
     return out
 
 
+def principal_stresses(sxx, syy, szz, sxy, syz, szx) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """s1 >= s2 >= s3 of symmetric 3x3 stress tensors, closed form (trigonometric solution of the
+    characteristic cubic), vectorised: ~10x cheaper than ``eigvalsh`` on small batches."""
+    q = (sxx + syy + szz) / 3.0
+    p1 = sxy**2 + syz**2 + szx**2
+    p2 = (sxx - q) ** 2 + (syy - q) ** 2 + (szz - q) ** 2 + 2.0 * p1
+    p = np.sqrt(p2 / 6.0)
+    safe = np.where(p > 0, p, 1.0)
+    bxx, byy, bzz = (sxx - q) / safe, (syy - q) / safe, (szz - q) / safe
+    bxy, byz, bzx = sxy / safe, syz / safe, szx / safe
+    det = bxx * (byy * bzz - byz * byz) - bxy * (bxy * bzz - byz * bzx) + bzx * (bxy * byz - byy * bzx)
+    phi = np.arccos(np.clip(det / 2.0, -1.0, 1.0)) / 3.0
+    s1 = np.where(p > 0, q + 2.0 * p * np.cos(phi), q)
+    s3 = np.where(p > 0, q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0), q)
+    return s1, 3.0 * q - s1 - s3, s3
+
+
 def stress_columns(sig: np.ndarray) -> dict:
     """LinkStress columns of element 361 of every link from the (42, 6) stresses."""
     sxx, syy, szz, sxy, syz, szx = sig.T
     vm = np.sqrt(0.5 * ((sxx - syy) ** 2 + (syy - szz) ** 2 + (szz - sxx) ** 2) + 3 * (sxy**2 + syz**2 + szx**2))
-    tens = np.stack([np.stack([sxx, sxy, szx], -1), np.stack([sxy, syy, syz], -1),
-                     np.stack([szx, syz, szz], -1)], -2)
-    ev = np.linalg.eigvalsh(tens)[:, ::-1]  # s1 >= s2 >= s3
+    s1, s2, s3 = principal_stresses(sxx, syy, szz, sxy, syz, szx)
     return {"link_id": np.arange(FIRST_LINK, FIRST_LINK + N_LINKS, dtype=np.uint16),
             "element_id": np.full(N_LINKS, ELEMENT, dtype=np.uint32),
             "sxx": sxx, "syy": syy, "szz": szz, "sxy": sxy, "syz": syz, "szx": szx, "von_mises": vm,
-            "s1": ev[:, 0], "s2": ev[:, 1], "s3": ev[:, 2], "tau_max": 0.5 * (ev[:, 0] - ev[:, 2])}
+            "s1": s1, "s2": s2, "s3": s3, "tau_max": 0.5 * (s1 - s3)}
 
 
 def _args(argv):
@@ -207,16 +222,20 @@ def main(argv=None) -> int:
         print("ready", flush=True)
         dt = 1.0 / a.rate
         n_total = int(round(a.duration * a.rate)) if a.duration > 0 else None
-        wall0 = time.monotonic()
+        wall0 = last_pub = time.monotonic()
         prev = None
         k = 0
         next_diag = a.t0
         while not stop and (n_total is None or k < n_total):
             t = a.t0 + k * dt
             if a.real_time_factor > 0:
-                delay = wall0 + k * dt / a.real_time_factor - time.monotonic()
+                # paced; after a stall of this process it catches up at 2x, not in one burst
+                # (a burst of hundreds of samples would test DDS buffers, not the subscriber)
+                due = max(wall0 + k * dt / a.real_time_factor, last_pub + 0.5 * dt / a.real_time_factor)
+                delay = due - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
+            last_pub = time.monotonic()
             bodies, seg = body_columns(g, t - a.t0, a.sprocket_speed)
             if prev is not None:
                 for p_, v_ in (("x", "vx"), ("y", "vy"), ("theta", "omega")):
@@ -257,7 +276,9 @@ def main(argv=None) -> int:
         return 0
     finally:
         node.destroy_node()
-        rclpy.try_shutdown()
+        rclpy.try_shutdown()  # (restores the interpreter's handlers: a late SIGINT would kill us)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,168 @@
+"""The dashboard process over real DDS (isolated domain, localhost discovery from conftest):
+
+* it holds 1 kHz input: a stream of BodyStates + LinkStress at 1000 Hz for 5 s reaches the
+  bridge with no message lost and a bounded lag (DDS source timestamp to callback), while the
+  browser feed runs at its frame rate, and a one-sample stress spike survives decimation;
+* a plain ``websockets`` client speaking the Foxglove protocol gets the channel advertisements
+  with ``ros2msg`` schemas, decodes a ``LinkStress`` (and a lazily subscribed ``/clock``) message
+  with a deserializer built from the advertised schema only, and sees sim time broadcast.
+
+The stream source is the synthetic stream (``track_twin.dashboard.testing.stream_command``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import struct
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.dds
+pytest.importorskip("rclpy")
+
+from track_twin.dashboard.testing import Child, Dashboard, read_frames, stream_command  # noqa: E402
+
+# Bounds for "did not fall behind" on a shared 2-core CI machine whose scheduler stalls a process
+# for 10-300 ms now and then (measured here: a sleeping probe saw 130 ms gaps next to a 60 %-busy
+# process; at 1 kHz one such stall delays ~100 messages, i.e. sets the p99 of a 4000-sample
+# window). Falling behind looks different: the lag climbs to the reader's 2 s history, messages
+# are lost, and the median lag grows with it. So: nothing lost, median small, max well below 2 s.
+LAG_P50_LIMIT_MS = 5.0
+LAG_P99_LIMIT_MS = 300.0
+LAG_MAX_LIMIT_MS = 1000.0
+
+
+@pytest.fixture()
+def dashboard():
+    d = Dashboard()
+    yield d
+    assert d.stop() == 0, d.output()
+
+
+def test_holds_1khz_input_without_falling_behind(dashboard):
+    rate, duration, spike_t = 1000.0, 5.0, 4.0
+    stream = Child(stream_command(rate, duration, extra=["--t0", "2.0", "--spike-at", str(2.0 + spike_t)]))
+    try:
+        stream.wait_line(r"^ready$", 60)
+        n_expected = int(rate * duration)
+
+        def done(f):
+            if all(f["topics"][t]["count"] >= n_expected for t in ("/track/link_stress", "/track/body_states")):
+                return True
+            return stream.proc.poll() is not None and (f["topics"]["/track/link_stress"]["age"] or 0) > 2.0
+
+        t0 = time.monotonic()
+        frames = asyncio.run(read_frames(dashboard.ws_url, select=(20, 361), until=done, timeout=duration + 30))
+        wall = time.monotonic() - t0
+        stream.wait_line(r"^published (\d+)$", 30)
+    finally:
+        assert stream.stop() == 0, stream.output()
+    last = frames[-1]
+    report = {t: {k: last["topics"][t][k] for k in ("count", "lost")} | last["stats"][t]
+              for t in ("/track/link_stress", "/track/body_states")}
+    print("\n1 kHz input:", json.dumps(report, indent=1), f"\nframes {len(frames)} in {wall:.2f} s")
+    for t, r in report.items():
+        assert r["count"] == n_expected and r["lost"] == 0, (t, r)
+        assert r["p99_ms"] < LAG_P99_LIMIT_MS and r["max_ever_ms"] < LAG_MAX_LIMIT_MS, (t, r)
+        assert r["p50_ms"] < LAG_P50_LIMIT_MS, (t, r)
+    live = [f for f in frames if f["status"]["kind"] == "live"]
+    fps = len(live) / max(1e-9, wall)
+    assert 15.0 < fps < 40.0, fps  # 25 Hz frames, not one per input message
+    # the one-sample 420 MPa spike on link 20 is in the peaks and in its decimated history
+    peaks = dict(zip(last["stress"]["links"], last["stress"]["peak_mpa"]))
+    assert peaks[20] == pytest.approx(420.0, abs=0.01)
+    hist_vm = [v for f in frames if f["history"] and f["history"]["entry"] == [20, 361]
+               for v in f["history"]["vm_mpa"]]
+    assert max(hist_vm) == pytest.approx(420.0, abs=0.01)
+    assert any(a["name"] == "link 20" and a["source"] == "stress" for f in frames for a in f["alarms"])
+    # frames carried the latest state: sim time advanced through the run
+    ts = [f["stress"]["t"] for f in frames if f["stress"]]
+    assert ts[-1] - ts[0] > 0.8 * duration
+
+
+# ------------------------------------------------------------------------------ Foxglove protocol
+
+OP_MESSAGE_DATA, OP_TIME = 0x01, 0x02
+
+
+async def foxglove_session(url: str, topics: list[str], timeout: float = 30.0):
+    """Connect as a Foxglove client: serverInfo, advertisements, subscribe to ``topics``; return
+    (serverInfo, channels by topic, {topic: first payload}, [broadcast times])."""
+    import websockets
+
+    async with websockets.connect(url, subprotocols=["foxglove.sdk.v1"], max_size=2**24) as ws:
+        assert ws.subprotocol == "foxglove.sdk.v1"
+        info, channels, got, times = None, {}, {}, []
+        sub_ids: dict[int, str] = {}
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            raw = await asyncio.wait_for(ws.recv(), timeout)
+            if isinstance(raw, str):
+                msg = json.loads(raw)
+                if msg["op"] == "serverInfo":
+                    info = msg
+                elif msg["op"] == "advertise":
+                    for ch in msg["channels"]:
+                        channels[ch["topic"]] = ch
+                    want = [channels[t] for t in topics if t in channels and t not in sub_ids.values()]
+                    if want:
+                        subs = [{"id": 100 + i + len(sub_ids), "channelId": ch["id"]} for i, ch in enumerate(want)]
+                        sub_ids.update({s["id"]: ch["topic"] for s, ch in zip(subs, want)})
+                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                continue
+            op = raw[0]
+            if op == OP_MESSAGE_DATA:
+                sid, ts = struct.unpack_from("<IQ", raw, 1)
+                got.setdefault(sub_ids[sid], (ts, bytes(raw[13:])))
+            elif op == OP_TIME:
+                times.append(struct.unpack_from("<Q", raw, 1)[0])
+            if all(t in got for t in topics) and len(times) >= 2:
+                return info, channels, got, times
+        raise TimeoutError(f"foxglove: got {sorted(got)} of {topics}, {len(times)} time messages")
+
+
+def test_foxglove_client_gets_schemas_and_decodes_link_stress(dashboard):
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from track_twin.topics import TOPICS
+
+    stream = Child(stream_command(200.0, 20.0, extra=["--t0", "5.0"]))
+    try:
+        stream.wait_line(r"^ready$", 60)
+        info, channels, got, times = asyncio.run(
+            foxglove_session(dashboard.foxglove_url, ["/track/link_stress", "/clock"]))
+    finally:
+        assert stream.stop() == 0, stream.output()
+
+    assert "time" in info["capabilities"]
+    assert set(channels) == {t.name for t in TOPICS}  # every suite topic advertised
+    for t in TOPICS:
+        ch = channels[t.name]
+        assert ch["encoding"] == "cdr" and ch["schemaEncoding"] == "ros2msg" and ch["schemaName"] == t.type_name
+    schema = channels["/track/link_stress"]["schema"]
+    assert "float64[] von_mises" in schema and "MSG: std_msgs/msg/Header" in schema
+
+    # decode with a typestore built from the advertised schemas only (no ROS on the client side)
+    store = get_typestore(Stores.EMPTY)
+    for name in ("/track/link_stress", "/clock"):
+        store.register(get_types_from_msg(channels[name]["schema"], channels[name]["schemaName"]))
+    ts_ns, payload = got["/track/link_stress"]
+    msg = store.deserialize_cdr(payload, "track_msgs/msg/LinkStress")
+    assert list(msg.link_id) == list(range(13, 55)) and set(msg.element_id.tolist()) == {361}
+    stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    assert stamp >= 5.0 and msg.step % 5 == 0 and msg.quasi_static is False
+    sxx, syy, szz, sxy, syz, szx = (np.asarray(getattr(msg, k)) for k in ("sxx", "syy", "szz", "sxy", "syz", "szx"))
+    vm = np.sqrt(0.5 * ((sxx - syy) ** 2 + (syy - szz) ** 2 + (szz - sxx) ** 2) + 3 * (sxy**2 + syz**2 + szx**2))
+    np.testing.assert_allclose(msg.von_mises, vm, rtol=1e-12)
+    assert np.all(msg.s1 >= msg.s2) and np.all(msg.s2 >= msg.s3)
+    np.testing.assert_allclose(msg.tau_max, 0.5 * (msg.s1 - msg.s3), rtol=1e-12)
+    assert 1e5 < np.max(msg.von_mises) < 5e8  # Pa, a plausible link stress
+    assert abs(ts_ns - stamp * 1e9) < 0.5e9  # logged at (about) its sim time
+    # /clock is a Foxglove-only topic: subscribed lazily, decoded the same way
+    clock = store.deserialize_cdr(got["/clock"][1], "rosgraph_msgs/msg/Clock")
+    assert clock.clock.sec >= 5
+    # sim time broadcast, moving forward
+    assert times[-1] >= times[0] and times[0] >= 5_000_000_000
