@@ -166,3 +166,41 @@ def test_foxglove_client_gets_schemas_and_decodes_link_stress(dashboard):
     assert clock.clock.sec >= 5
     # sim time broadcast, moving forward
     assert times[-1] >= times[0] and times[0] >= 5_000_000_000
+
+
+def test_dashboard_publishes_its_own_diagnostics(dashboard):
+    """The dashboard node reports its input and the stress alarm on /diagnostics."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from track_twin.topics import qos_profile
+
+    rclpy.init()
+    node = rclpy.create_node("dashboard_diag_probe")
+    seen: dict[str, tuple[int, str]] = {}
+
+    def on_diag(msg):
+        for s in msg.status:
+            if s.name.startswith("dashboard:"):
+                seen[s.name] = (s.level[0], s.message)
+                if s.name == "dashboard: stress" and s.level[0] != 0:
+                    seen["stress_alarm"] = (s.level[0], s.message)
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos_profile("/diagnostics"))
+    stream = None
+    try:
+        stream = Child(stream_command(500.0, 4.0, extra=["--t0", "2.0", "--spike-at", "3.0"]))
+        stream.wait_line(r"^ready$", 60)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and not ("stress_alarm" in seen and "Hz" in seen.get(
+                "dashboard: input", (0, ""))[1]):
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        if stream is not None:
+            stream.stop()
+        node.destroy_node()
+        rclpy.shutdown()
+    assert {"dashboard: input", "dashboard: stress", "dashboard: clients"} <= set(seen), seen
+    level, message = seen["stress_alarm"]
+    assert level == 1 and "link 20" in message and "420.0 MPa" in message, seen
+    assert "Hz" in seen["dashboard: input"][1] and "lag p99" in seen["dashboard: input"][1], seen

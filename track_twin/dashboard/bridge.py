@@ -162,7 +162,7 @@ class DashboardBridge(Node):
                             lag_p99_ms=worst_lag, lost=lost)
         else:
             self.health.set("input", OK, f"{rates}; lag p99 {worst_lag:.1f} ms", lag_p99_ms=worst_lag, lost=lost)
-        stress = [a for a in frame["alarms"] if a["source"] == "stress" and a["active"]]
+        stress = [a for a in frame["alarms"] if a["source"] == "stress"]  # active or within the hold time
         if stress:
             level = ERROR if any(a["level"] == "ERROR" for a in stress) else WARN
             self.health.set("stress", level, f"{len(stress)} link(s) above the alarm: "

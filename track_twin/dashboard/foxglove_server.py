@@ -6,6 +6,10 @@ with no ROS on their side. The bridge hands over the wire bytes it received with
 (no deserialise/serialise round trip, no CDR padding surprises). Sim time is broadcast (the
 server has the ``Time`` capability) from the header stamps of the stamped messages, throttled.
 
+Clients must ask for the WebSocket subprotocol ``foxglove.sdk.v1`` (the only one foxglove-sdk
+0.30 accepts; the protocol is the same as the older ``foxglove.websocket.v1``, which it refuses
+with HTTP 400): current Foxglove does; a client that only offers the old name cannot connect.
+
 The server uses its own ``foxglove.Context``, so two servers in one process (tests) do not share
 channels. Which topics clients subscribe to is tracked (:meth:`wanted`), so the bridge can
 subscribe to the Foxglove-only topics lazily, as foxglove_bridge does.

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from track_twin.dashboard import render
-from track_twin.dashboard.alarms import LEVEL_NAMES, DiagnosticAlarms, StressAlarms
+from track_twin.dashboard.alarms import DiagnosticAlarms, StressAlarms
 from track_twin.dashboard.decimate import BinnedHistory, PeakTracker, RecentMax, extreme_signed
 
 LINK_STRESS, BODY_STATES, DIAGNOSTICS = "/track/link_stress", "/track/body_states", "/diagnostics"
@@ -347,7 +347,3 @@ class DashboardState:
                 "s1_mpa": _finite_list(ext[:, 1] if len(t) else [], 1e6),
                 "s2_mpa": _finite_list(ext[:, 2] if len(t) else [], 1e6),
                 "s3_mpa": _finite_list(ext[:, 3] if len(t) else [], 1e6)}
-
-
-def level_name(level: int) -> str:
-    return LEVEL_NAMES.get(level, str(level))
