@@ -17,7 +17,11 @@ setup(
     license="Apache-2.0",
     python_requires=">=3.10,<3.13",
     packages=find_packages(include=["track_sim*", "track_fe*", "track_twin*"]),
-    package_data={"track_twin": ["py.typed"], "track_sim": ["py.typed"], "track_fe": ["py.typed"]},
+    package_data={
+        "track_twin": ["py.typed", "dashboard/static/*", "dashboard/static/vendor/*"],
+        "track_sim": ["py.typed"],
+        "track_fe": ["py.typed"],
+    },
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

@@ -17,16 +17,15 @@ import time
 
 import numpy as np
 import pytest
+import rclpy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 
-rclpy = pytest.importorskip("rclpy")
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from rclpy.serialization import serialize_message  # noqa: E402
-
-from track_twin.bag import SUITE_TOPICS, Codec, SchemaError, encode, installed_codec, wire_form  # noqa: E402
-from track_twin.bag import schema as bag_schema  # noqa: E402
-from track_twin.bag.cdr import type_name_of  # noqa: E402
-from track_twin.bag.samples import sample  # noqa: E402
-from track_twin.record import import_message  # noqa: E402
+from track_twin.bag import SUITE_TOPICS, Codec, SchemaError, encode, installed_codec, wire_form
+from track_twin.bag import schema as bag_schema
+from track_twin.bag.cdr import type_name_of
+from track_twin.bag.samples import sample
+from track_twin.record import import_message
 
 STEPS = (0, 1, 7, 1234567)
 

@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-pytest.importorskip("rclpy")
+import rclpy  # noqa: F401  (a missing dependency fails, never skips)
 from rosbags.highlevel import AnyReader
 
 from track_twin.bag import (

@@ -12,9 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import rclpy  # noqa: F401  (a missing dependency fails, never skips)
 import yaml
-
-pytest.importorskip("rclpy")
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 

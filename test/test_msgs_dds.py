@@ -17,7 +17,7 @@ import pytest
 
 pytestmark = pytest.mark.dds
 
-rclpy = pytest.importorskip("rclpy")
+import rclpy  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from track_msgs.msg import BodyStates, ContactForces, JointForces, LinkStress  # noqa: E402
 

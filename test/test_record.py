@@ -12,18 +12,17 @@ import threading
 import time
 
 import pytest
+import rclpy
+from mcap.reader import make_reader
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rosbags.highlevel import AnyReader
 
-rclpy = pytest.importorskip("rclpy")
-from mcap.reader import make_reader  # noqa: E402
-from rclpy.duration import Duration  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rosbags.highlevel import AnyReader  # noqa: E402
-
-from track_twin.bag import SUITE_TOPICS, BagReader, BagWriter, encode, offered_qos_for, repair  # noqa: E402
-from track_twin.bag import qos as bag_qos  # noqa: E402
-from track_twin.bag import schema as bag_schema  # noqa: E402
-from track_twin.bag.samples import sample  # noqa: E402
-from track_twin.record import Recorder, import_message  # noqa: E402
+from track_twin.bag import SUITE_TOPICS, BagReader, BagWriter, encode, offered_qos_for, repair
+from track_twin.bag import qos as bag_qos
+from track_twin.bag import schema as bag_schema
+from track_twin.bag.samples import sample
+from track_twin.record import Recorder, import_message
 
 pytestmark = [pytest.mark.dds, pytest.mark.timeout(180)]
 

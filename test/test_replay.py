@@ -11,14 +11,13 @@ import time
 
 import numpy as np
 import pytest
+import rclpy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-rclpy = pytest.importorskip("rclpy")
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-
-from track_twin.bag import SUITE_TOPICS, BagReader, BagWriter, encode  # noqa: E402
-from track_twin.bag.samples import sample  # noqa: E402
-from track_twin.record import import_message  # noqa: E402
-from track_twin.replay import clock_bytes, header_first, stamp_ns  # noqa: E402
+from track_twin.bag import SUITE_TOPICS, BagReader, BagWriter, encode
+from track_twin.bag.samples import sample
+from track_twin.record import import_message
+from track_twin.replay import clock_bytes, header_first, stamp_ns
 
 pytestmark = [pytest.mark.dds, pytest.mark.timeout(180)]
 T0 = 1_700_000_000_000_000_000

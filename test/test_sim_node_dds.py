@@ -11,7 +11,7 @@ import pytest
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
-rclpy = pytest.importorskip("rclpy")
+import rclpy  # noqa: E402
 from helpers.procs import Proc, spin_until  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402

@@ -83,7 +83,7 @@ def test_suite_params_load_and_override_checks(config_dir, tmp_path):
         load_suite_params(p)
 
 
-msgs = pytest.importorskip("track_msgs.msg")
+import track_msgs.msg as msgs  # noqa: E402
 
 
 def test_columns_roundtrip_through_message():

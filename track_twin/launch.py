@@ -28,7 +28,6 @@ from __future__ import annotations
 import ctypes
 import os
 import signal
-import struct
 import subprocess
 import sys
 import threading
@@ -36,6 +35,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from track_twin.bag.cdr import header_step
 from track_twin.nodeutil import EXIT_CONFIG, EXIT_DISCOVERY, EXIT_DIVERGED, EXIT_OK
 
 EXIT_NODE_FAILED, EXIT_RESTARTED = 5, 6
@@ -46,15 +46,6 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except OSError:
         pass
-
-
-def step_of_cdr(data: bytes) -> int:
-    """The ``step`` field of a raw CDR message that starts with std_msgs/Header then uint64 step
-    (every track_msgs message). Cheap: no deserialisation."""
-    (slen,) = struct.unpack_from("<I", data, 12)  # 4 encapsulation + 8 stamp
-    pos = 16 + slen
-    pos += (-(pos - 4)) % 8  # align to 8 relative to the payload start
-    return struct.unpack_from("<Q", data, pos)[0]
 
 
 @dataclass
@@ -169,7 +160,7 @@ class Launcher:
 
     def _step_cb(self, attr: str):
         def cb(data: bytes) -> None:
-            setattr(self, attr, step_of_cdr(data))
+            setattr(self, attr, header_step(data))
             if attr == "last_stress_step":
                 self.last_stress_wall = time.monotonic()
         return cb

@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from track_twin.bag import qos as qos_mod
+from track_twin.bag.cdr import stamp_ns
 from track_twin.bag.errors import BagError
 from track_twin.bag.reader import BagReader
 from track_twin.dds import use_short_heartbeat
@@ -60,14 +61,6 @@ def header_first(msgdef: str) -> bool:
             continue
         return bool(_HEADER_FIRST.match(line))
     return False
-
-
-def stamp_ns(raw: bytes) -> int | None:
-    """``header.stamp`` in ns of a little-endian CDR message whose first field is a Header."""
-    if len(raw) < 12 or raw[1] != 1:
-        return None
-    sec, nsec = _STAMP.unpack_from(raw, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 def clock_bytes(ns: int) -> bytes:

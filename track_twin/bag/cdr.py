@@ -289,3 +289,29 @@ def encode(msg: Any) -> bytes:
 
     name = type_name_of(msg)
     return installed_codec(name).canonical(serialize_message(msg), name)
+
+
+# -- cheap peeks at a raw message that starts with std_msgs/Header (every stamped suite message) ---
+
+_STAMP_LE, _STAMP_BE = struct.Struct("<iI"), struct.Struct(">iI")
+
+
+def stamp_ns(raw: bytes) -> int | None:
+    """``header.stamp`` (or a Clock's ``clock``) in ns from the first 12 bytes of a CDR message;
+    None if it is too short. No deserialisation."""
+    if len(raw) < 12:
+        return None
+    sec, nsec = (_STAMP_LE if raw[1] in (0x01, 0x03) else _STAMP_BE).unpack_from(raw, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def header_step(raw: bytes) -> int:
+    """The ``uint64 step`` that follows the Header in every track_msgs message (little-endian CDR).
+    Raises ValueError on a message too short to hold it."""
+    try:
+        (slen,) = struct.unpack_from("<I", raw, 12)  # 4 encapsulation + 8 stamp, then frame_id length
+        pos = 16 + slen
+        pos += (-(pos - 4)) % 8  # uint64 aligned to 8 relative to the payload start
+        return struct.unpack_from("<Q", raw, pos)[0]
+    except struct.error:
+        raise ValueError(f"CDR message of {len(raw)} bytes has no step field") from None
