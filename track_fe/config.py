@@ -1,0 +1,97 @@
+"""Schema of ``config/link_fe.yaml``: the FE model of one track link.
+
+The dimensions that the link-frame contract fixes (pitch, pin line, running surface, grouser
+tips, width, shoe length, bushing radius, link mass) are *not* repeated here: they are read from
+``vehicle.yaml`` (section ``chain``), named by ``vehicle_config`` relative to this file's folder.
+This file holds the rest of the link's geometry, the material, the mesh density, the modal model
+and the estimator's choices. Loading returns a :class:`track_twin.config.Section` tree.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from track_twin.config import Param, Section, load
+
+__all__ = ["LINK_FE_SCHEMA", "load_link_fe_config", "MONITOR_POINTS"]
+
+MONITOR_POINTS = ("rail_top_mid", "rail_bottom_mid", "plate_overhang_root", "grouser_root", "bushing_boss")
+"""Named monitored locations (see :mod:`track_fe.link`): ``rail_top_mid`` is the analogue of the
+paper's element 361 (rail top surface where the rollers run, mid-span)."""
+
+LINK_FE_SCHEMA = {
+    "vehicle_config": Param(str, "-", doc="vehicle.yaml holding the chain dimensions, relative to this file"),
+    "material": {
+        "youngs_modulus": Param(float, "Pa", gt=1e9, le=1e12),
+        "poisson_ratio": Param(float, "-", gt=0.0, lt=0.5),
+        "density": Param(float, "kg/m^3", gt=100.0, le=3e4),
+    },
+    "geometry": {
+        "pin_radius": Param(float, "m", gt=0.0, le=0.2, doc="pin outer radius = bushing bore radius"),
+        "pin_bore_radius": Param(float, "m", gt=0.0, le=0.2, doc="lubricant bore of the hollow pin"),
+        "plate_thickness": Param(float, "m", gt=0.0, le=0.1, doc="shoe plate (grousers below it)"),
+        "rail_width": Param(float, "m", gt=0.0, le=0.2, doc="thickness across z of each rail boss and web"),
+        "rail_inner_z": Param(float, "m", gt=0.0, le=1.0, doc="|z| of the inner face of the bushing-end bosses"),
+        "grouser_tip_width": Param(float, "m", gt=0.0, le=0.1, doc="grouser width at the tip (tapered)"),
+        "window_half_length": Param(float, "m", gt=0.0, le=0.2, doc="half length along x of the web window"),
+        "window_bottom": Param(float, "m", ge=-0.2, le=0.2, doc="window bottom, above the pin line"),
+        "window_top": Param(float, "m", ge=-0.2, le=0.2, doc="window top, above the pin line"),
+    },
+    "mesh": {
+        "boss_cells_per_side": Param(int, "-", ge=6, le=24, doc="cells on each side of a boss square (x6)"),
+        "plate_rows": Param(int, "-", ge=1, le=8),
+        "grouser_rows": Param(int, "-", ge=1, le=8),
+        "z_centre_slabs": Param(int, "-", ge=1, le=16, doc="slabs per side inside the bushing-end rails"),
+        "z_overhang_slabs": Param(int, "-", ge=1, le=16, doc="slabs per side on the shoe overhang"),
+        "intorder": Param(int, "-", ge=2, le=8, doc="scikit-fem quadrature order"),
+    },
+    "modal": {
+        "n_modes": Param(int, "-", ge=12, le=200, doc="retained elastic modes"),
+        "damping_ratio": Param(float, "-", ge=0.0, lt=1.0, doc="modal damping ratio, every mode"),
+        "shift_hz": Param(float, "Hz", gt=0.0, le=100.0,
+                          doc="K + (2 pi f)^2 M is factorised (free-free modes, inertia-relief statics)"),
+    },
+    "loads": {
+        "bearing_directions": Param(int, "-", ge=16, le=720, doc="directions tabulated for pin/bore bearing loads"),
+        "rail_table_step": Param(float, "m", gt=0.0, le=0.02, doc="spacing of the running-surface load table"),
+    },
+    "monitor": {
+        "elements": Param(str, "-", doc=f"comma-separated names from {', '.join(MONITOR_POINTS)}"),
+    },
+    "estimator": {
+        "warmup_periods": Param(float, "-", ge=0.0, le=1000.0,
+                                doc="minimum warm-up, in periods of the lowest retained mode"),
+        "warmup_decay": Param(float, "-", gt=0.0, lt=1.0,
+                              doc="warm-up ends when the start transient has decayed to this fraction"),
+        "max_gap": Param(float, "s", gt=0.0, le=10.0,
+                         doc="a longer gap in the input restarts the filters instead of bridging it"),
+    },
+}
+
+
+def _checks() -> tuple:
+    def monitor_names(c: Section):
+        names = [n.strip() for n in c.monitor.elements.split(",") if n.strip()]
+        bad = [n for n in names if n not in MONITOR_POINTS]
+        if not names:
+            return ("monitor.elements", "name at least one monitored element")
+        if bad:
+            return ("monitor.elements", f"unknown name(s) {bad}; known: {', '.join(MONITOR_POINTS)}")
+        return None
+
+    def boss_cells(c: Section):
+        if c.mesh.boss_cells_per_side % 6:
+            return ("mesh.boss_cells_per_side", "must be a multiple of 6 (two rows per chord and window)")
+        return None
+
+    def window(c: Section):
+        if not c.geometry.window_bottom < c.geometry.window_top:
+            return ("geometry.window_top", "window_top must lie above window_bottom")
+        return None
+
+    return (monitor_names, boss_cells, window)
+
+
+def load_link_fe_config(path: str | Path) -> tuple[Section, str]:
+    """Load and validate ``link_fe.yaml``. Returns (config, sha256 of the file)."""
+    return load(path, LINK_FE_SCHEMA, _checks())
