@@ -249,38 +249,39 @@ def locate(nodes: np.ndarray, hexes: np.ndarray, points: np.ndarray, tol: float 
     """Element containing each point and the point's reference coordinates in it.
 
     points (n, 3) m. Returns (elements (n,) int, ref (n, 3) in [0, 1]^3 in VTK corner order:
-    r along 0->1, s along 0->3, t along 0->4). A point on a shared face or edge goes to the
-    lowest-numbered element holding it. Raises ValueError for a point outside the mesh (more than
-    ``tol`` m outside every element). Inverse trilinear map by Newton's method.
+    r along corner 0->1, s along 0->3, t along 0->4; these are also scikit-fem's reference
+    coordinates of the same brick, see :data:`track_fe.solid.VTK_TO_SKFEM`). A point on a shared
+    face or edge goes to the lowest-numbered element holding it. Raises ValueError for a point
+    more than ``tol`` m outside every element. Inverse trilinear map by Newton's method, all
+    (point, candidate element) pairs at once.
     """
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     corners = nodes[hexes]                                    # (E, 8, 3)
     lo, hi = corners.min(axis=1) - tol, corners.max(axis=1) + tol
-    elems = np.empty(len(pts), dtype=np.int64)
-    refs = np.empty((len(pts), 3))
-    for n, x in enumerate(pts):
-        cand = np.flatnonzero(np.all((lo <= x) & (x <= hi), axis=1))
-        best = (np.inf, -1, None)
-        for e in cand:
-            X = corners[e]
-            ref = np.full((1, 3), 0.5)
-            for _ in range(30):
-                f = _trilinear(ref)[0] @ X - x
-                J = _trilinear_grad(ref)[0] @ X            # (3, 3): d x_j / d ref_i
-                d = np.linalg.solve(J.T, -f)
-                ref = ref + d
-                if np.max(np.abs(d)) < 1e-14:
-                    break
-            outside = float(np.max(np.maximum(0.0, np.maximum(-ref, ref - 1.0))))
-            # distance scale: outside fraction times the element size
-            size = float(np.max(hi[e] - lo[e]))
-            if outside * size <= tol and outside < best[0]:
-                best = (outside, e, np.clip(ref[0], 0.0, 1.0))
-                if outside == 0.0:
-                    break
-        if best[1] < 0:
-            raise ValueError(f"point {tuple(np.round(x, 6))} m is outside the mesh")
-        elems[n], refs[n] = best[1], best[2]
+    inside_box = np.all((lo[None] <= pts[:, None]) & (pts[:, None] <= hi[None]), axis=2)   # (n, E)
+    ip, ie = np.nonzero(inside_box)                           # candidate pairs, ie ascending per point
+    X = corners[ie]                                           # (k, 8, 3)
+    x = pts[ip]
+    ref = np.full((ip.size, 3), 0.5)
+    for _ in range(40):
+        f = np.einsum("ka,kad->kd", _trilinear(ref), X) - x
+        J = np.einsum("kia,kad->kid", _trilinear_grad(ref), X)      # d x_d / d ref_i
+        d = np.linalg.solve(np.transpose(J, (0, 2, 1)), -f[..., None])[..., 0]
+        ref = ref + d
+        if np.max(np.abs(d), initial=0.0) < 1e-13:
+            break
+    outside = np.max(np.maximum(0.0, np.maximum(-ref, ref - 1.0)), axis=1) * np.max(hi[ie] - lo[ie], axis=1)
+    ok = outside <= tol
+    elems = np.full(len(pts), -1, dtype=np.int64)
+    refs = np.zeros((len(pts), 3))
+    best = np.full(len(pts), np.inf)
+    for k in np.flatnonzero(ok):                              # first (lowest-numbered) exact hit wins
+        p = ip[k]
+        if outside[k] < best[p] - 1e-15:
+            best[p], elems[p], refs[p] = outside[k], ie[k], np.clip(ref[k], 0.0, 1.0)
+    missing = np.flatnonzero(elems < 0)
+    if missing.size:
+        raise ValueError(f"point {tuple(np.round(pts[missing[0]], 6))} m is outside the mesh")
     return elems, refs
 
 

@@ -175,7 +175,7 @@ def default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
 
 
 def eigenmodes(K: sp.spmatrix, M: sp.spmatrix, n_modes: int, shift: float | None = None,
-               solve: Callable | None = None, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+               solve: Callable | None = None, tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
     """Lowest ``n_modes`` eigenpairs of K phi = w^2 M phi by shift-invert Lanczos about
     ``-shift`` (a small negative shift keeps rigid-body modes of a free body apart). ``solve``:
     a factorisation of ``K + shift M`` to reuse. Returns (w^2 (n_modes,) ascending, Phi (n, n_modes)

@@ -1,0 +1,450 @@
+"""StressEstimator: one instant of the rigid simulation in, link stresses out (streaming).
+
+The same object runs in the live stress node and in the offline batch path, so a replay of a
+recorded stream gives the live stresses again. Per instant and per monitored link:
+
+1. loads: contacts, chain-joint reactions and the floating-frame body loads of the link, mapped
+   through the precomputed unit-load tables of :class:`track_fe.link.LinkModel` (modal forces
+   Phi^T f and inertia-relief static stresses H^T f of the monitored elements), one small
+   multiply-add per load (numba);
+2. modal filters: the exact first-order-hold recursion of :class:`track_fe.duhamel.ModalFilter`,
+   one bank of (links x modes), or (groups x links x modes) when per-group responses are kept;
+3. stresses by mode acceleration: sigma = H^T f + Psi^T (q - p / omega^2), then von Mises,
+   principal stresses and tau_max.
+
+Choices (documented here, configured in link_fe.yaml ``estimator``/``modal``):
+
+* **start**: the filters start at the static equilibrium of the first sample (q = p / omega^2,
+  q' = 0): the output starts at the quasi-static stress and only the unknown dynamic part of the
+  initial state rings out. ``start="rest"`` starts from q = q' = 0 instead (the plain Duhamel
+  convention). ``warmup_steps``: samples until that start transient has decayed to
+  ``warmup_decay`` at the lowest mode (ln(1/decay) / (zeta omega_1)), at least ``warmup_periods``
+  periods of it; with zeta = 0 it never decays and only the minimum applies. Each output carries
+  ``warmup`` = True during that window.
+* **gaps**: the interval to the previous sample is (step - last_step) * step_dt. A longer one
+  than expected (lost messages) is bridged as ONE interval with the forcing linear across it,
+  using the exact recursion coefficients of that interval length (cached): the state stays
+  finite and exact for linear forcing. A gap longer than ``max_gap``, or a step that does not
+  advance, restarts the filters (warm-up again).
+* **damping**: one modal damping ratio for every mode (``modal.damping_ratio``).
+* **width**: planar forces are spread over the width as in :mod:`track_fe.loads`.
+* **groups** (``groups=True``): the loads of each group in :data:`LOAD_GROUPS` drive their own
+  filter bank; a group's stress is its own inertia-relief response (the group's loads balanced by
+  the rigid-body inertia of the link), and the groups sum to the total exactly (the total is
+  their sum). In the free-free (mean-axis) frame the ``inertia`` (rigid acceleration) and
+  ``gravity`` groups are exactly zero: a free body under uniform acceleration or gravity alone is
+  not stressed; their effect is the relief inside every other group.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from track_fe.link import LinkModel
+from track_fe.stress import measures
+
+__all__ = ["StressEstimator", "LOAD_GROUPS", "STRESS_COMPONENTS", "classify_loads"]
+
+LOAD_GROUPS = ("roller", "ground", "sprocket", "joint", "inertia", "centrifugal", "gravity")
+"""Force groups: roller (rollers 5-12 and idler 4 on the running surface), ground (1, grouser
+tips), sprocket (3, bushing / pin), joint (chain pins), inertia (rigid-body translational and
+angular acceleration), centrifugal (omega^2), gravity."""
+STATIC_GROUPS = ("roller", "ground", "sprocket", "joint")
+"""The paper's static analysis: contact and joint forces only, inertia terms neglected."""
+STRESS_COMPONENTS = ("sxx", "syy", "szz", "sxy", "syz", "szx")
+GROUND, SPROCKET = 1, 3
+RUNNING_SURFACE = frozenset({4, 5, 6, 7, 8, 9, 10, 11, 12})
+FIRST_LINK, LAST_LINK = 13, 54
+_G = {g: i for i, g in enumerate(LOAD_GROUPS)}
+
+
+def _rot_to_local(theta: np.ndarray, fx: np.ndarray, fy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    c, s = np.cos(theta), np.sin(theta)
+    return c * fx + s * fy, -s * fx + c * fy
+
+
+def classify_loads(link_ids: np.ndarray, bodies: dict, contacts: dict, joints: dict, gravity: float,
+                   grouser_x: np.ndarray) -> dict[str, np.ndarray]:
+    """Loads of one instant on the monitored links ``link_ids``, in each link's frame.
+
+    Returns arrays: per link ``ax ay alpha omega2 gx gy`` (link-frame rigid acceleration of the
+    CoM m/s^2, angular acceleration rad/s^2, omega^2 rad^2/s^2, gravity m/s^2); rail loads
+    ``r_link r_x r_fx r_fy`` (link index, x m, force N); ground loads ``g_link g_k g_fx g_fy``
+    (grouser index); bearing loads ``b_link b_site b_fx b_fy b_grp`` (site 0 front bore, 1 rear
+    pin, 2 front bushing; group index).
+    """
+    link_ids = np.asarray(link_ids, dtype=np.int64)
+    bid = np.asarray(bodies["body_id"], dtype=np.int64)
+    order = np.argsort(bid)
+    pos = np.searchsorted(bid[order], link_ids)
+    if np.any(pos >= bid.size) or np.any(bid[order][np.minimum(pos, bid.size - 1)] != link_ids):
+        missing = sorted(set(link_ids.tolist()) - set(bid.tolist()))
+        raise ValueError(f"BodyStates lacks monitored link(s) {missing[:5]}")
+    row = order[pos]
+    th = np.asarray(bodies["theta"], dtype=float)[row]
+    ax, ay = _rot_to_local(th, np.asarray(bodies["ax"], float)[row], np.asarray(bodies["ay"], float)[row])
+    gx, gy = _rot_to_local(th, np.zeros_like(th), np.full_like(th, -gravity))
+    out = {"ax": ax, "ay": ay, "alpha": np.asarray(bodies["alpha"], float)[row],
+           "omega2": np.asarray(bodies["omega"], float)[row] ** 2, "gx": gx, "gy": gy}
+    # map a body id to its monitored-link index (-1: not monitored)
+    lut = np.full(max(int(link_ids.max()), int(bid.max()), LAST_LINK) + 2, -1, dtype=np.int64)
+    lut[link_ids] = np.arange(link_ids.size)
+    theta_of = np.zeros(lut.size)
+    theta_of[bid] = np.asarray(bodies["theta"], dtype=float)
+
+    def idx(ids):
+        ids = np.asarray(ids, dtype=np.int64)
+        ok = (ids >= 0) & (ids < lut.size)
+        res = np.full(ids.shape, -1, dtype=np.int64)
+        res[ok] = lut[ids[ok]]
+        return res
+
+    cl = np.asarray(contacts.get("link_id", []), dtype=np.int64)
+    li = idx(cl)
+    keep = li >= 0
+    partner = np.asarray(contacts.get("partner_id", []), dtype=np.int64)[keep]
+    cl, li = cl[keep], li[keep]
+    px = np.asarray(contacts.get("px", []), float)[keep]
+    fx, fy = _rot_to_local(theta_of[cl], np.asarray(contacts.get("fx", []), float)[keep],
+                           np.asarray(contacts.get("fy", []), float)[keep])
+    unknown = ~(np.isin(partner, list(RUNNING_SURFACE)) | (partner == GROUND) | (partner == SPROCKET))
+    if np.any(unknown):
+        raise ValueError(f"ContactForces: unknown partner_id {sorted(set(partner[unknown].tolist()))}")
+    rs = np.isin(partner, list(RUNNING_SURFACE))
+    out.update(r_link=li[rs], r_x=px[rs], r_fx=fx[rs], r_fy=fy[rs])
+    gr = partner == GROUND
+    k = np.argmin(np.abs(px[gr, None] - np.asarray(grouser_x)[None, :]), axis=1) if np.any(gr) else np.zeros(0, int)
+    out.update(g_link=li[gr], g_k=k.astype(np.int64), g_fx=fx[gr], g_fy=fy[gr])
+    sk = partner == SPROCKET
+    b_link, b_site, b_fx, b_fy, b_grp = [li[sk]], [np.where(px[sk] > 0, 2, 1)], [fx[sk]], [fy[sk]], \
+        [np.full(int(sk.sum()), _G["sprocket"])]
+    # chain joints: force on body_i at its front pin, minus it on body_j at its rear pin
+    bi = np.asarray(joints.get("body_i", []), dtype=np.int64)
+    bj = np.asarray(joints.get("body_j", []), dtype=np.int64)
+    chain = (bi >= FIRST_LINK) & (bi <= LAST_LINK) & (bj >= FIRST_LINK) & (bj <= LAST_LINK)
+    bi, bj = bi[chain], bj[chain]
+    jfx, jfy = np.asarray(joints.get("fx", []), float)[chain], np.asarray(joints.get("fy", []), float)[chain]
+    jlx, jly = np.asarray(joints.get("fx_local", []), float)[chain], np.asarray(joints.get("fy_local", []), float)[chain]
+    ii, jj = idx(bi), idx(bj)
+    fi = ii >= 0
+    b_link.append(ii[fi]); b_site.append(np.zeros(int(fi.sum()), np.int64)); b_fx.append(jlx[fi]); b_fy.append(jly[fi])
+    b_grp.append(np.full(int(fi.sum()), _G["joint"]))
+    fj = jj >= 0
+    rx, ry = _rot_to_local(theta_of[bj[fj]], -jfx[fj], -jfy[fj])
+    b_link.append(jj[fj]); b_site.append(np.ones(int(fj.sum()), np.int64)); b_fx.append(rx); b_fy.append(ry)
+    b_grp.append(np.full(int(fj.sum()), _G["joint"]))
+    out.update(b_link=np.concatenate(b_link).astype(np.int64), b_site=np.concatenate(b_site).astype(np.int64),
+               b_fx=np.concatenate(b_fx), b_fy=np.concatenate(b_fy), b_grp=np.concatenate(b_grp).astype(np.int64))
+    return out
+
+
+@numba.njit(cache=True)
+def _rail(acc, g, l, T, x0, dx, x, fx, fy):
+    nx = T.shape[0]
+    u = (x - x0) / dx
+    u = min(max(u, 0.0), nx - 1.0)
+    i = min(int(u), nx - 2)
+    t = u - i
+    for w in range(acc.shape[2]):
+        acc[g, l, w] += ((1 - t) * T[i, 0, w] + t * T[i + 1, 0, w]) * fx + ((1 - t) * T[i, 1, w] + t * T[i + 1, 1, w]) * fy
+
+
+@numba.njit(cache=True)
+def _bearing(acc, g, l, T, inv, step, s, fx, fy):
+    nd = T.shape[1]
+    ang = math.atan2(fy, fx)
+    if ang < 0.0:
+        ang += 2.0 * math.pi
+    k = min(int(ang / step), nd - 1)
+    k1 = (k + 1) % nd
+    a = inv[s, k, 0, 0] * fx + inv[s, k, 0, 1] * fy
+    b = inv[s, k, 1, 0] * fx + inv[s, k, 1, 1] * fy
+    for w in range(acc.shape[2]):
+        acc[g, l, w] += a * T[s, k, w] + b * T[s, k1, w]
+
+
+@numba.njit(cache=True)
+def _instant(acc, per_group, link_of, theta_of, row_of_link, b_theta, b_omega, b_ax, b_ay, b_alpha, gravity,
+             c_link, c_partner, c_px, c_fx, c_fy, j_bi, j_bj, j_fx, j_fy, j_lx, j_ly, grouser_x,
+             x0, dx, T_rail, T_ground, T_bear, inv, step, T_in, T_cf, T_g):
+    """All loads of one instant into acc (n_groups, n_links, W); the compiled twin of
+    classify_loads + table products. Returns the first unknown partner id, or 0."""
+    W = acc.shape[2]
+    G_ROLLER, G_GROUND, G_SPROCKET, G_JOINT, G_INERTIA, G_CENTRIFUGAL, G_GRAVITY = 0, 1, 2, 3, 4, 5, 6
+    for l in range(row_of_link.size):
+        r = row_of_link[l]
+        c, s = math.cos(b_theta[r]), math.sin(b_theta[r])
+        ax, ay = c * b_ax[r] + s * b_ay[r], -s * b_ax[r] + c * b_ay[r]
+        gx, gy = -s * gravity, -c * gravity                 # (0, -g) ground -> link frame
+        om2 = b_omega[r] * b_omega[r]
+        gi = G_INERTIA if per_group else 0
+        gc = G_CENTRIFUGAL if per_group else 0
+        gv = G_GRAVITY if per_group else 0
+        for w in range(W):
+            acc[gi, l, w] += T_in[0, w] * ax + T_in[1, w] * ay + T_in[2, w] * b_alpha[r]
+            acc[gc, l, w] += T_cf[w] * om2
+            acc[gv, l, w] += T_g[0, w] * gx + T_g[1, w] * gy
+    for n in range(c_link.size):
+        body = c_link[n]
+        if body < 0 or body >= link_of.size:
+            continue
+        l = link_of[body]
+        if l < 0:
+            continue
+        c, s = math.cos(theta_of[body]), math.sin(theta_of[body])
+        fx, fy = c * c_fx[n] + s * c_fy[n], -s * c_fx[n] + c * c_fy[n]
+        partner = c_partner[n]
+        if partner >= 4 and partner <= 12:
+            _rail(acc, G_ROLLER if per_group else 0, l, T_rail, x0, dx, c_px[n], fx, fy)
+        elif partner == 1:
+            k = 0
+            for kk in range(1, grouser_x.size):
+                if abs(c_px[n] - grouser_x[kk]) < abs(c_px[n] - grouser_x[k]):
+                    k = kk
+            g = G_GROUND if per_group else 0
+            for w in range(W):
+                acc[g, l, w] += T_ground[k, 0, w] * fx + T_ground[k, 1, w] * fy
+        elif partner == 3:
+            _bearing(acc, G_SPROCKET if per_group else 0, l, T_bear, inv, step, 2 if c_px[n] > 0 else 1, fx, fy)
+        else:
+            return partner
+    gj = G_JOINT if per_group else 0
+    for n in range(j_bi.size):
+        bi, bj = j_bi[n], j_bj[n]
+        if bi < 13 or bi > 54 or bj < 13 or bj > 54:
+            continue                                    # wheel pins
+        li = link_of[bi] if bi < link_of.size else -1
+        if li >= 0:
+            _bearing(acc, gj, li, T_bear, inv, step, 0, j_lx[n], j_ly[n])
+        lj = link_of[bj] if bj < link_of.size else -1
+        if lj >= 0:
+            c, s = math.cos(theta_of[bj]), math.sin(theta_of[bj])
+            _bearing(acc, gj, lj, T_bear, inv, step, 1, -(c * j_fx[n] + s * j_fy[n]), -(-s * j_fx[n] + c * j_fy[n]))
+    return 0
+
+
+class StressEstimator:
+    """Streaming dynamic stress estimator for the monitored links (see module doc).
+
+    link: the :class:`LinkModel`; links: monitored link ids (13-54); dt: nominal sample interval
+    (s, 1 / publish rate); step_dt: duration of one unit of ``step`` (s, the simulation's
+    integration step; default dt, i.e. step counts samples); gravity m/s^2 (ground -y); zeta:
+    modal damping ratio (default: link_fe.yaml); groups: keep per-group responses (7x the filter
+    cost); start: "static" or "rest".
+    """
+
+    def __init__(self, link: LinkModel, links=range(FIRST_LINK, LAST_LINK + 1), dt: float = 1e-3,
+                 gravity: float = 9.81, zeta: float | None = None, step_dt: float | None = None,
+                 groups: bool = False, start: str = "static"):
+        from track_fe.duhamel import ModalFilter
+        if start not in ("static", "rest"):
+            raise ValueError("start must be 'static' or 'rest'")
+        self.link = link
+        self.links = np.array(list(links), dtype=np.int64)
+        if self.links.size == 0 or np.any((self.links < FIRST_LINK) | (self.links > LAST_LINK)):
+            raise ValueError(f"monitored links must be in {FIRST_LINK}..{LAST_LINK}")
+        self.dt = float(dt)
+        self.step_dt = self.dt if step_dt is None else float(step_dt)
+        self.stride = max(1, int(round(self.dt / self.step_dt)))
+        self.gravity = float(gravity)
+        self.zeta = link.zeta if zeta is None else float(zeta)
+        self.groups = bool(groups)
+        self.start = start
+        self.n_groups = len(LOAD_GROUPS) if groups else 1
+        t = link.tables
+        self._m = link.n_modes
+        self._n_mon = len(link.monitored_elements)
+        self._w2 = link.omega**2
+        self._psi = link.stress_shapes.reshape(self._m, -1)            # (m, 6 n_mon)
+        self._x0 = float(t.rail_x[0])
+        self._dx = float(t.rail_x[1] - t.rail_x[0])
+        self._step_b = 2 * np.pi / t.bearing.shape[1]
+        self._filter = ModalFilter(link.omega, self.zeta, self.dt)
+        cfg = link.config.estimator
+        self.max_gap = float(cfg.max_gap)
+        w1 = float(link.omega[0])
+        t_min = cfg.warmup_periods * 2 * np.pi / w1
+        t_decay = math.log(1.0 / cfg.warmup_decay) / (self.zeta * w1) if self.zeta > 0 else 0.0
+        self.warmup_time = max(t_min, t_decay)
+        self.warmup_steps = int(math.ceil(self.warmup_time / self.dt - 1e-9))
+        n = self.links.size
+        self._link_col = np.repeat(self.links.astype(np.uint16), self._n_mon)
+        self._link_of = np.full(LAST_LINK + 1, -1, dtype=np.int64)
+        self._link_of[self.links] = np.arange(self.links.size)
+        self._grouser_x = np.ascontiguousarray(link.mesh.grouser_tips[:, 0])
+        self._elem_col = np.tile(np.array(link.monitored_elements, dtype=np.uint32), n)
+        self._last = None
+        self.reset()
+
+    # -- state -----------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Filters back to rest; the next update restarts them (warm-up again)."""
+        self._filter.reset()
+        self._last_step: int | None = None
+        self.samples = 0                 # samples since the last (re)start
+        self.restarts = 0
+        self.lost_samples = 0            # samples missing in gaps bridged so far
+        self.last_gap = 0                # samples missing before the latest sample
+
+    # -- loads -----------------------------------------------------------------------------------
+    def _acc(self, bodies: dict, contacts: dict, joints: dict, per_group: bool) -> np.ndarray:
+        """(n_groups or 1, n_links, W) table sums of one instant (compiled path)."""
+        t = self.link.tables
+        bid = np.asarray(bodies["body_id"], dtype=np.int64)
+        size = max(int(bid.max(initial=0)), LAST_LINK) + 1
+        row_of_body = np.full(size, -1, dtype=np.int64)
+        row_of_body[bid] = np.arange(bid.size)
+        rows = row_of_body[self.links]
+        if np.any(rows < 0):
+            raise ValueError(f"BodyStates lacks monitored link(s) {self.links[rows < 0][:5].tolist()}")
+        theta = np.asarray(bodies["theta"], dtype=float)
+        theta_of = np.zeros(size)
+        theta_of[bid] = theta
+        link_of = self._link_of if self._link_of.size >= size else np.pad(self._link_of, (0, size - self._link_of.size),
+                                                                          constant_values=-1)
+
+        def col(d, k, dtype=float):
+            return np.ascontiguousarray(d.get(k, ()), dtype=dtype)
+
+        acc = np.zeros((len(LOAD_GROUPS) if per_group else 1, self.links.size, t.rail.shape[2]))
+        bad = _instant(acc, per_group, link_of, theta_of, rows, theta, col(bodies, "omega"), col(bodies, "ax"),
+                       col(bodies, "ay"), col(bodies, "alpha"), self.gravity,
+                       col(contacts, "link_id", np.int64), col(contacts, "partner_id", np.int64), col(contacts, "px"),
+                       col(contacts, "fx"), col(contacts, "fy"),
+                       col(joints, "body_i", np.int64), col(joints, "body_j", np.int64), col(joints, "fx"),
+                       col(joints, "fy"), col(joints, "fx_local"), col(joints, "fy_local"), self._grouser_x,
+                       self._x0, self._dx, t.rail, t.ground, t.bearing, t.bearing_inv, self._step_b,
+                       t.inertia, t.centrifugal, t.gravity)
+        if bad:
+            raise ValueError(f"ContactForces: unknown partner_id {bad}")
+        return acc
+
+    def loads(self, bodies: dict, contacts: dict, joints: dict) -> dict[str, np.ndarray]:
+        """The classified loads of one instant (see :func:`classify_loads`)."""
+        return classify_loads(self.links, bodies, contacts, joints, self.gravity,
+                              self.link.mesh.grouser_tips[:, 0])
+
+    def modal_forces(self, bodies: dict, contacts: dict, joints: dict) -> np.ndarray:
+        """(n_groups, n_links, n_modes) modal forces per unit modal mass of one instant."""
+        return self._acc(bodies, contacts, joints, self.groups)[..., : self._m]
+
+    # -- outputs ---------------------------------------------------------------------------------
+    def _columns(self, s: np.ndarray, step, quasi_static: bool, warmup: bool) -> dict:
+        s = s.reshape(-1, 6)
+        cols = {"step": int(step) if step is not None else 0, "link_id": self._link_col,
+                "element_id": self._elem_col}
+        for k, name in enumerate(STRESS_COMPONENTS):
+            cols[name] = np.ascontiguousarray(s[:, k])
+        cols.update(measures(s))
+        cols.update(quasi_static=quasi_static, warmup=bool(warmup), gap=int(self.last_gap))
+        return cols
+
+    def update(self, bodies: dict, contacts: dict, joints: dict, step: int, by_group: bool = False) -> dict:
+        """Advance the filters to this instant; returns LinkStress columns (or, with
+        ``by_group=True`` and ``groups=True``, a dict group -> columns plus ``total``)."""
+        if by_group and not self.groups:
+            raise ValueError("per-group responses need StressEstimator(..., groups=True)")
+        acc = self._acc(bodies, contacts, joints, self.groups)
+        p = acc[..., : self._m]
+        step = int(step)
+        restart = self._last_step is None
+        self.last_gap = 0
+        if not restart:
+            d = step - self._last_step
+            h = d * self.step_dt
+            if d <= 0 or h > self.max_gap * (1 + 1e-12):
+                restart = True
+            elif d == self.stride:
+                q = self._filter.step(p)
+            else:
+                q = self._filter.step(p, h=h)
+                self.last_gap = max(0, int(round(d / self.stride)) - 1)
+                self.lost_samples += self.last_gap
+        if restart:
+            if self._last_step is not None:
+                self.restarts += 1
+            self.samples = 0
+            if self.start == "static":
+                self._filter.reset(q=p / self._w2, v=0.0, p=p)
+                q = p / self._w2
+            else:
+                self._filter.reset(shape=p.shape)
+                q = self._filter.step(p)
+        self._last_step = step
+        warm = self.samples < self.warmup_steps
+        self.samples += 1
+        sig = acc[..., self._m:] + (q - p / self._w2) @ self._psi          # (G, L, 6 n_mon)
+        self._last = {"inputs": (bodies, contacts, joints), "q": q, "p": p}
+        total = sig.sum(axis=0) if self.groups else sig[0]
+        if not by_group:
+            return self._columns(total, step, False, warm)
+        out = {g: self._columns(sig[i], step, False, warm) for i, g in enumerate(LOAD_GROUPS)}
+        out["total"] = self._columns(total, step, False, warm)
+        return out
+
+    def static(self, bodies: dict, contacts: dict, joints: dict, step: int | None = None) -> dict:
+        """The paper's static analysis of one instant: contact and joint forces only (inertia,
+        centrifugal and gravity terms neglected), inertia-relief static stresses; same columns,
+        ``quasi_static`` True. Does not touch the filter state."""
+        acc = self._acc(bodies, contacts, joints, True)
+        sig = sum(acc[_G[g], :, self._m:] for g in STATIC_GROUPS)
+        return self._columns(sig, step, True, False)
+
+    # -- full fields (report figures) ------------------------------------------------------------
+    def load_vector(self, link_id: int, groups=LOAD_GROUPS, loads: dict | None = None) -> np.ndarray:
+        """Nodal forces (3 n_s,) on one monitored link at the last instant (or ``loads``),
+        summed over ``groups``, built from the same tables' unprojected columns."""
+        L = self.loads(*self._last["inputs"]) if loads is None else loads
+        li = int(np.flatnonzero(self.links == link_id)[0])
+        raw = self.link.raw_loads()
+        n = self.link.n_nodes
+        f = np.zeros((n, 3))
+        t = self.link.tables
+        if "roller" in groups:
+            for x, fx, fy in zip(L["r_x"][L["r_link"] == li], L["r_fx"][L["r_link"] == li], L["r_fy"][L["r_link"] == li]):
+                u = np.clip((x - self._x0) / self._dx, 0, t.rail_x.size - 1)
+                i = min(int(u), t.rail_x.size - 2)
+                d = (1 - (u - i)) * raw["rail"][:, i].toarray()[:, 0] + (u - i) * raw["rail"][:, i + 1].toarray()[:, 0]
+                f[:, 0] += d * fx
+                f[:, 1] += d * fy
+        if "ground" in groups:
+            sel = L["g_link"] == li
+            for k, fx, fy in zip(L["g_k"][sel], L["g_fx"][sel], L["g_fy"][sel]):
+                f[:, 0] += raw["ground"][:, k] * fx
+                f[:, 1] += raw["ground"][:, k] * fy
+        f = f.ravel()
+        sel = (L["b_link"] == li) & np.isin(L["b_grp"], [_G[g] for g in groups])
+        nd = t.bearing.shape[1]
+        for s, fx, fy in zip(L["b_site"][sel], L["b_fx"][sel], L["b_fy"][sel]):
+            ang = np.mod(np.arctan2(fy, fx), 2 * np.pi)
+            k = min(int(ang / self._step_b), nd - 1)
+            a, b = t.bearing_inv[s, k] @ np.array([fx, fy])
+            B = raw["bearing"][s]
+            f += a * B[:, k].toarray()[:, 0] + b * B[:, (k + 1) % nd].toarray()[:, 0]
+        if "inertia" in groups:
+            f += raw["inertia"] @ np.array([L["ax"][li], L["ay"][li], L["alpha"][li]])
+        if "centrifugal" in groups:
+            f += raw["centrifugal"] * L["omega2"][li]
+        if "gravity" in groups:
+            f += raw["gravity"] @ np.array([L["gx"][li], L["gy"][li]])
+        return f
+
+    def field(self, link_id: int, kind: str = "dynamic") -> np.ndarray:
+        """(n_elements, 6) element stresses (Pa) over the whole link at the last instant:
+        ``static`` (the paper's static analysis, contact + joint forces) or ``dynamic`` (all loads,
+        mode acceleration with the link's current modal state)."""
+        if self._last is None:
+            raise RuntimeError("no instant yet: call update() first")
+        if kind == "static":
+            u = self.link.static_displacement(self.load_vector(link_id, STATIC_GROUPS))
+        elif kind == "dynamic":
+            li = int(np.flatnonzero(self.links == link_id)[0])
+            q = self._last["q"].sum(axis=0)[li]                  # state (groups, links, modes)
+            p = self._last["p"].sum(axis=0)[li]
+            u = self.link.static_displacement(self.load_vector(link_id)) + self.link.modes @ (q - p / self._w2)
+        else:
+            raise ValueError("kind must be 'static' or 'dynamic'")
+        return self.link.element_stresses(u)
