@@ -126,34 +126,35 @@ def classify_loads(link_ids: np.ndarray, bodies: dict, contacts: dict, joints: d
     bj = np.asarray(joints.get("body_j", []), dtype=np.int64)
     chain = (bi >= FIRST_LINK) & (bi <= LAST_LINK) & (bj >= FIRST_LINK) & (bj <= LAST_LINK)
     bi, bj = bi[chain], bj[chain]
-    jfx, jfy = np.asarray(joints.get("fx", []), float)[chain], np.asarray(joints.get("fy", []), float)[chain]
-    jlx, jly = np.asarray(joints.get("fx_local", []), float)[chain], np.asarray(joints.get("fy_local", []), float)[chain]
+    jfx, jfy, jlx, jly = (np.asarray(joints.get(k, []), float)[chain] for k in ("fx", "fy", "fx_local", "fy_local"))
     ii, jj = idx(bi), idx(bj)
-    fi = ii >= 0
-    b_link.append(ii[fi]); b_site.append(np.zeros(int(fi.sum()), np.int64)); b_fx.append(jlx[fi]); b_fy.append(jly[fi])
-    b_grp.append(np.full(int(fi.sum()), _G["joint"]))
-    fj = jj >= 0
-    rx, ry = _rot_to_local(theta_of[bj[fj]], -jfx[fj], -jfy[fj])
-    b_link.append(jj[fj]); b_site.append(np.ones(int(fj.sum()), np.int64)); b_fx.append(rx); b_fy.append(ry)
-    b_grp.append(np.full(int(fj.sum()), _G["joint"]))
+    fi, fj = ii >= 0, jj >= 0
+    rx, ry = _rot_to_local(theta_of[bj[fj]], -jfx[fj], -jfy[fj])      # minus the force on body_i, body_j frame
+    for lk, site, fxs, fys in ((ii[fi], 0, jlx[fi], jly[fi]), (jj[fj], 1, rx, ry)):
+        b_link.append(lk)
+        b_site.append(np.full(lk.size, site, np.int64))
+        b_fx.append(fxs)
+        b_fy.append(fys)
+        b_grp.append(np.full(lk.size, _G["joint"]))
     out.update(b_link=np.concatenate(b_link).astype(np.int64), b_site=np.concatenate(b_site).astype(np.int64),
                b_fx=np.concatenate(b_fx), b_fy=np.concatenate(b_fy), b_grp=np.concatenate(b_grp).astype(np.int64))
     return out
 
 
 @numba.njit(cache=True)
-def _rail(acc, g, l, T, x0, dx, x, fx, fy):
+def _rail(acc, g, li, T, x0, dx, x, fx, fy):
     nx = T.shape[0]
     u = (x - x0) / dx
     u = min(max(u, 0.0), nx - 1.0)
     i = min(int(u), nx - 2)
     t = u - i
     for w in range(acc.shape[2]):
-        acc[g, l, w] += ((1 - t) * T[i, 0, w] + t * T[i + 1, 0, w]) * fx + ((1 - t) * T[i, 1, w] + t * T[i + 1, 1, w]) * fy
+        acc[g, li, w] += (((1 - t) * T[i, 0, w] + t * T[i + 1, 0, w]) * fx
+                          + ((1 - t) * T[i, 1, w] + t * T[i + 1, 1, w]) * fy)
 
 
 @numba.njit(cache=True)
-def _bearing(acc, g, l, T, inv, step, s, fx, fy):
+def _bearing(acc, g, li, T, inv, step, s, fx, fy):
     nd = T.shape[1]
     ang = math.atan2(fy, fx)
     if ang < 0.0:
@@ -163,7 +164,7 @@ def _bearing(acc, g, l, T, inv, step, s, fx, fy):
     a = inv[s, k, 0, 0] * fx + inv[s, k, 0, 1] * fy
     b = inv[s, k, 1, 0] * fx + inv[s, k, 1, 1] * fy
     for w in range(acc.shape[2]):
-        acc[g, l, w] += a * T[s, k, w] + b * T[s, k1, w]
+        acc[g, li, w] += a * T[s, k, w] + b * T[s, k1, w]
 
 
 @numba.njit(cache=True)
@@ -174,8 +175,8 @@ def _instant(acc, per_group, link_of, theta_of, row_of_link, b_theta, b_omega, b
     classify_loads + table products. Returns the first unknown partner id, or 0."""
     W = acc.shape[2]
     G_ROLLER, G_GROUND, G_SPROCKET, G_JOINT, G_INERTIA, G_CENTRIFUGAL, G_GRAVITY = 0, 1, 2, 3, 4, 5, 6
-    for l in range(row_of_link.size):
-        r = row_of_link[l]
+    for li in range(row_of_link.size):
+        r = row_of_link[li]
         c, s = math.cos(b_theta[r]), math.sin(b_theta[r])
         ax, ay = c * b_ax[r] + s * b_ay[r], -s * b_ax[r] + c * b_ay[r]
         gx, gy = -s * gravity, -c * gravity                 # (0, -g) ground -> link frame
@@ -184,21 +185,21 @@ def _instant(acc, per_group, link_of, theta_of, row_of_link, b_theta, b_omega, b
         gc = G_CENTRIFUGAL if per_group else 0
         gv = G_GRAVITY if per_group else 0
         for w in range(W):
-            acc[gi, l, w] += T_in[0, w] * ax + T_in[1, w] * ay + T_in[2, w] * b_alpha[r]
-            acc[gc, l, w] += T_cf[w] * om2
-            acc[gv, l, w] += T_g[0, w] * gx + T_g[1, w] * gy
+            acc[gi, li, w] += T_in[0, w] * ax + T_in[1, w] * ay + T_in[2, w] * b_alpha[r]
+            acc[gc, li, w] += T_cf[w] * om2
+            acc[gv, li, w] += T_g[0, w] * gx + T_g[1, w] * gy
     for n in range(c_link.size):
         body = c_link[n]
         if body < 0 or body >= link_of.size:
             continue
-        l = link_of[body]
-        if l < 0:
+        li = link_of[body]
+        if li < 0:
             continue
         c, s = math.cos(theta_of[body]), math.sin(theta_of[body])
         fx, fy = c * c_fx[n] + s * c_fy[n], -s * c_fx[n] + c * c_fy[n]
         partner = c_partner[n]
         if partner >= 4 and partner <= 12:
-            _rail(acc, G_ROLLER if per_group else 0, l, T_rail, x0, dx, c_px[n], fx, fy)
+            _rail(acc, G_ROLLER if per_group else 0, li, T_rail, x0, dx, c_px[n], fx, fy)
         elif partner == 1:
             k = 0
             for kk in range(1, grouser_x.size):
@@ -206,9 +207,9 @@ def _instant(acc, per_group, link_of, theta_of, row_of_link, b_theta, b_omega, b
                     k = kk
             g = G_GROUND if per_group else 0
             for w in range(W):
-                acc[g, l, w] += T_ground[k, 0, w] * fx + T_ground[k, 1, w] * fy
+                acc[g, li, w] += T_ground[k, 0, w] * fx + T_ground[k, 1, w] * fy
         elif partner == 3:
-            _bearing(acc, G_SPROCKET if per_group else 0, l, T_bear, inv, step, 2 if c_px[n] > 0 else 1, fx, fy)
+            _bearing(acc, G_SPROCKET if per_group else 0, li, T_bear, inv, step, 2 if c_px[n] > 0 else 1, fx, fy)
         else:
             return partner
     gj = G_JOINT if per_group else 0
@@ -216,9 +217,9 @@ def _instant(acc, per_group, link_of, theta_of, row_of_link, b_theta, b_omega, b
         bi, bj = j_bi[n], j_bj[n]
         if bi < 13 or bi > 54 or bj < 13 or bj > 54:
             continue                                    # wheel pins
-        li = link_of[bi] if bi < link_of.size else -1
-        if li >= 0:
-            _bearing(acc, gj, li, T_bear, inv, step, 0, j_lx[n], j_ly[n])
+        lk = link_of[bi] if bi < link_of.size else -1
+        if lk >= 0:
+            _bearing(acc, gj, lk, T_bear, inv, step, 0, j_lx[n], j_ly[n])
         lj = link_of[bj] if bj < link_of.size else -1
         if lj >= 0:
             c, s = math.cos(theta_of[bj]), math.sin(theta_of[bj])
@@ -288,6 +289,16 @@ class StressEstimator:
         self.restarts = 0
         self.lost_samples = 0            # samples missing in gaps bridged so far
         self.last_gap = 0                # samples missing before the latest sample
+
+    @property
+    def q(self) -> np.ndarray | None:
+        """Modal coordinates after the last update, (n_groups or 1, n_links, n_modes)."""
+        return None if self._last is None else self._last["q"].copy()
+
+    @property
+    def p(self) -> np.ndarray | None:
+        """Modal forces per unit modal mass of the last update, same shape as :attr:`q`."""
+        return None if self._last is None else self._last["p"].copy()
 
     # -- loads -----------------------------------------------------------------------------------
     def _acc(self, bodies: dict, contacts: dict, joints: dict, per_group: bool) -> np.ndarray:
@@ -404,7 +415,8 @@ class StressEstimator:
         f = np.zeros((n, 3))
         t = self.link.tables
         if "roller" in groups:
-            for x, fx, fy in zip(L["r_x"][L["r_link"] == li], L["r_fx"][L["r_link"] == li], L["r_fy"][L["r_link"] == li]):
+            sel = L["r_link"] == li
+            for x, fx, fy in zip(L["r_x"][sel], L["r_fx"][sel], L["r_fy"][sel]):
                 u = np.clip((x - self._x0) / self._dx, 0, t.rail_x.size - 1)
                 i = min(int(u), t.rail_x.size - 2)
                 d = (1 - (u - i)) * raw["rail"][:, i].toarray()[:, 0] + (u - i) * raw["rail"][:, i + 1].toarray()[:, 0]

@@ -320,7 +320,7 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     bear, inv, Bcols = [], [], []
     for site in bearing_sites(mesh):
         F, _, iv = bearing_loads(solid.basis, mesh, site, n_dir, intorder=fe_cfg.mesh.intorder)
-        bear.append((F.T @ proj))
+        bear.append(F.T @ proj)
         inv.append(iv)
         Bcols.append(F)
     body = body_loads(M, solid.doflocs)

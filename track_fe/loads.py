@@ -45,9 +45,12 @@ _GAUSS3 = (np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)]), np.array([5.0, 8.0, 5.0
 def shape_matrix(basis: Basis, mesh: LinkMesh, points: np.ndarray) -> sp.csr_matrix:
     """(n_s, n_points) values of the scalar S2 shape functions at the points (m, mesh frame):
     column k applied to a force F gives the consistent nodal forces of F at point k."""
-    elems, ref = locate(mesh.nodes, mesh.hexes, points, tol=1e-8)
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    elems, _ = locate(mesh.nodes, mesh.hexes, points, tol=1e-8)
+    # scikit-fem's own reference coordinates of the points (its reference cube is not VTK's)
+    X = basis.mapping.invF(points.T[:, :, None], tind=elems)[:, :, 0]          # (3, n)
     dofs = basis.element_dofs[:, elems]                      # (20, n)
-    vals = np.array([basis.elem.lbasis(ref.T, i)[0] for i in range(basis.Nbfun)])   # (20, n)
+    vals = np.array([basis.elem.lbasis(X, i)[0] for i in range(basis.Nbfun)])   # (20, n)
     cols = np.broadcast_to(np.arange(len(elems)), dofs.shape)
     return sp.csr_matrix((vals.ravel(), (dofs.ravel(), cols.ravel())), shape=(basis.N, len(elems)))
 
@@ -159,7 +162,7 @@ def bearing_loads(basis: Basis, mesh: LinkMesh, site: BearingSite, n_dir: int, i
     so every column has zero moment about the pin axis."""
     facets = _site_facets(mesh, basis.mesh, site)
     fb = FacetBasis(basis.mesh, basis.elem, facets=facets, intorder=intorder)
-    xq = fb.global_coordinates().value                          # (3, n_f, n_q)
+    xq = np.asarray(fb.global_coordinates())                    # (3, n_f, n_q)
     dx = fb.dx                                                  # (n_f, n_q)
     rx, ry = xq[0] - site.centre[0], xq[1] - site.centre[1]
     rn = np.hypot(rx, ry)
@@ -170,7 +173,7 @@ def bearing_loads(basis: Basis, mesh: LinkMesh, site: BearingSite, n_dir: int, i
     # Q: (n_s, n_f n_q) shape function times quadrature weight
     rows = np.concatenate([fb.element_dofs[i][:, None].repeat(dx.shape[1], 1).ravel() for i in range(fb.Nbfun)])
     cols = np.tile(np.arange(dx.size), fb.Nbfun)
-    vals = np.concatenate([(fb.basis[i][0].value * dx).ravel() for i in range(fb.Nbfun)])
+    vals = np.concatenate([(np.asarray(fb.basis[i][0]) * dx).ravel() for i in range(fb.Nbfun)])
     Q = sp.csr_matrix((vals, (rows, cols)), shape=(basis.N, dx.size))
     ang = 2.0 * np.pi * np.arange(n_dir) / n_dir
     cols_out, R = [], np.empty((n_dir, 2))

@@ -249,8 +249,8 @@ def locate(nodes: np.ndarray, hexes: np.ndarray, points: np.ndarray, tol: float 
     """Element containing each point and the point's reference coordinates in it.
 
     points (n, 3) m. Returns (elements (n,) int, ref (n, 3) in [0, 1]^3 in VTK corner order:
-    r along corner 0->1, s along 0->3, t along 0->4; these are also scikit-fem's reference
-    coordinates of the same brick, see :data:`track_fe.solid.VTK_TO_SKFEM`). A point on a shared
+    r along corner 0->1, s along 0->3, t along 0->4; scikit-fem's reference coordinates of the
+    same brick are 1 - ref, its reference cube being numbered from the opposite corner). A point on a shared
     face or edge goes to the lowest-numbered element holding it. Raises ValueError for a point
     more than ``tol`` m outside every element. Inverse trilinear map by Newton's method, all
     (point, candidate element) pairs at once.

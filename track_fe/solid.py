@@ -184,7 +184,7 @@ def eigenmodes(K: sp.spmatrix, M: sp.spmatrix, n_modes: int, shift: float | None
     if solve is None:
         solve = factorize(K + s * M)
     op = spla.LinearOperator(K.shape, matvec=solve, dtype=float)
-    v0 = np.ones(K.shape[0])
+    v0 = np.random.default_rng(12345).uniform(-1.0, 1.0, K.shape[0])   # generic start: every symmetry class
     w2, Phi = spla.eigsh(K, k=n_modes, M=M, sigma=-s, which="LM", OPinv=op, tol=tol, v0=v0)
     order = np.argsort(w2)
     w2, Phi = w2[order], Phi[:, order]

@@ -2,8 +2,8 @@
 
 All functions take arrays whose last axis has the six components in that order (Pa) and return
 Pa. Principal stresses are the eigenvalues of the symmetric tensor, ordered s1 >= s2 >= s3, by
-the closed-form (trigonometric) solution of the characteristic cubic (numba): exact for the
-degenerate cases (uniaxial, hydrostatic), within ~1e-9 of the tensor's norm otherwise.
+cyclic Jacobi rotations (numba; accurate to round-off also for repeated principal stresses,
+where the closed-form cubic loses half the digits).
 """
 
 from __future__ import annotations
@@ -32,25 +32,43 @@ def tensor(s: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _principal(s: np.ndarray, out: np.ndarray) -> None:
+    """Eigenvalues of symmetric 3x3 tensors by cyclic Jacobi rotations (full accuracy also for
+    repeated principal stresses), sorted descending."""
     for n in range(s.shape[0]):
-        a, b, c, d, e, f = s[n, 0], s[n, 1], s[n, 2], s[n, 3], s[n, 4], s[n, 5]   # xx yy zz xy yz zx
-        q = (a + b + c) / 3.0
-        p1 = d * d + e * e + f * f
-        p2 = (a - q) ** 2 + (b - q) ** 2 + (c - q) ** 2 + 2.0 * p1
-        if p2 <= 0.0:
-            out[n, 0] = out[n, 1] = out[n, 2] = q
-            continue
-        p = math.sqrt(p2 / 6.0)
-        A, B, C = (a - q) / p, (b - q) / p, (c - q) / p
-        D, E, F = d / p, e / p, f / p
-        r = 0.5 * (A * (B * C - E * E) - D * (D * C - E * F) + F * (D * E - B * F))
-        r = min(1.0, max(-1.0, r))
-        phi = math.acos(r) / 3.0
-        e1 = q + 2.0 * p * math.cos(phi)
-        e3 = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
-        out[n, 0] = e1
-        out[n, 1] = 3.0 * q - e1 - e3
-        out[n, 2] = e3
+        a = np.empty((3, 3))
+        a[0, 0], a[1, 1], a[2, 2] = s[n, 0], s[n, 1], s[n, 2]
+        a[0, 1] = a[1, 0] = s[n, 3]
+        a[1, 2] = a[2, 1] = s[n, 4]
+        a[2, 0] = a[0, 2] = s[n, 5]
+        scale = abs(a[0, 0]) + abs(a[1, 1]) + abs(a[2, 2]) + abs(a[0, 1]) + abs(a[1, 2]) + abs(a[2, 0])
+        for _sweep in range(50):
+            off = abs(a[0, 1]) + abs(a[1, 2]) + abs(a[0, 2])
+            if off <= 1e-300 or off <= 1e-17 * scale:
+                break
+            for p, q in ((0, 1), (1, 2), (0, 2)):
+                apq = a[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (a[q, q] - a[p, p]) / (2.0 * apq)
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                for k in range(3):            # A <- J^T A J, rotation in the (p, q) plane
+                    akp, akq = a[k, p], a[k, q]
+                    a[k, p] = c * akp - sn * akq
+                    a[k, q] = sn * akp + c * akq
+                for k in range(3):
+                    apk, aqk = a[p, k], a[q, k]
+                    a[p, k] = c * apk - sn * aqk
+                    a[q, k] = sn * apk + c * aqk
+        e0, e1, e2 = a[0, 0], a[1, 1], a[2, 2]
+        if e0 < e1:
+            e0, e1 = e1, e0
+        if e1 < e2:
+            e1, e2 = e2, e1
+        if e0 < e1:
+            e0, e1 = e1, e0
+        out[n, 0], out[n, 1], out[n, 2] = e0, e1, e2
 
 
 def principal(s: np.ndarray) -> np.ndarray:
@@ -70,5 +88,5 @@ def tau_max(p: np.ndarray) -> np.ndarray:
 def measures(s: np.ndarray) -> dict[str, np.ndarray]:
     """von_mises, s1, s2, s3, tau_max of components (..., 6)."""
     p = principal(s)
-    return {"von_mises": von_mises(s), "s1": np.ascontiguousarray(p[..., 0]), "s2": np.ascontiguousarray(p[..., 1]),
-            "s3": np.ascontiguousarray(p[..., 2]), "tau_max": tau_max(p)}
+    return {"von_mises": von_mises(s), "s1": p[..., 0].copy(), "s2": p[..., 1].copy(), "s3": p[..., 2].copy(),
+            "tau_max": tau_max(p)}
