@@ -43,6 +43,7 @@ loads:
 
 monitor:
   elements: {value: "rail_top_mid,rail_bottom_mid,plate_overhang_root", unit: "-", source: "assumed: rail_top_mid is the analogue of the paper's element 361; the shoe overhang root is where shoes crack"}
+  sampling: {value: point, unit: "-", source: "measured: bench/bench_fe.py --sensitivity, 1072 vs 3024 elements: point stresses moved 0-7 % (rail top under a roller 4 %), element averages 7-150 % (their volume changes with the mesh); lessons-fe: read stress at fixed points"}
 
 estimator:
   warmup_periods: {value: 3.0, unit: "-", source: "assumed: at least three periods of the lowest retained mode"}

@@ -97,9 +97,12 @@ def test_inertia_relief_equals_a_statically_determinate_support(link):
     lu = spla.splu(s.K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                    options=dict(SymmetricMode=True))
     u[free] = lu.solve(f[free])
+    direct = link.monitored_stresses(u)
+    # and the element averages, from an operator built here
     S = stress_operator(s.basis, np.array(link.monitored_elements), link.config.material.youngs_modulus,
                         link.config.material.poisson_ratio)
-    direct = (S @ u).reshape(-1, 6)
+    assert np.allclose((S @ u).reshape(-1, 6), link.element_stresses(u)[list(link.monitored_elements)], rtol=1e-10,
+                       atol=1e-10 * np.abs(direct).max())
     tables = (link.static_influence.reshape(link.n_dofs, -1).T @ f).reshape(-1, 6)
     assert np.abs(direct - tables).max() < 1e-7 * np.abs(direct).max()
 
@@ -175,12 +178,12 @@ def test_columns_static_and_fields(link):
         assert cols[name].dtype == np.float64 and cols[name].shape == (len(links) * n_mon,)
     assert st["quasi_static"] and not cols["quasi_static"] and cols["step"] == 4
     assert np.all(cols["s1"] >= cols["s2"]) and np.all(cols["s2"] >= cols["s3"])
-    # full fields at the monitored elements equal the tabulated columns
-    mon = np.array(link.monitored_elements)
+    # the full displacement fields give the tabulated columns at the monitored elements
     for kind, ref in (("static", st), ("dynamic", cols)):
         field = est.field(14, kind)
         assert field.shape == (link.n_elements, 6)
         rows = comps(ref)[n_mon:2 * n_mon]
-        assert np.allclose(field[mon], rows, rtol=1e-8, atol=1e-8 * np.abs(rows).max())
+        got = link.monitored_stresses(est.displacement(14, kind))
+        assert np.allclose(got, rows, rtol=1e-8, atol=1e-8 * np.abs(rows).max())
     est.reset()
     assert est.update(*inst, 100)["warmup"]

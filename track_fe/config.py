@@ -57,6 +57,8 @@ LINK_FE_SCHEMA = {
     },
     "monitor": {
         "elements": Param(str, "-", doc=f"comma-separated names from {', '.join(MONITOR_POINTS)}"),
+        "sampling": Param(str, "-", choices=("point", "average"),
+                          doc="stress at the monitor point (inside the element) or the element's Gauss-point average"),
     },
     "estimator": {
         "warmup_periods": Param(float, "-", ge=0.0, le=1000.0,

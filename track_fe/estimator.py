@@ -345,10 +345,11 @@ class StressEstimator:
     # -- outputs ---------------------------------------------------------------------------------
     def _columns(self, s: np.ndarray, step, quasi_static: bool, warmup: bool) -> dict:
         s = s.reshape(-1, 6)
-        cols = {"step": int(step) if step is not None else 0, "link_id": self._link_col,
-                "element_id": self._elem_col}
+        cols = {"step": int(step) if step is not None else 0, "link_id": self._link_col.copy(),
+                "element_id": self._elem_col.copy()}
+        st = np.ascontiguousarray(s.T)                         # (6, n): each component contiguous
         for k, name in enumerate(STRESS_COMPONENTS):
-            cols[name] = np.ascontiguousarray(s[:, k])
+            cols[name] = st[k]
         cols.update(measures(s))
         cols.update(quasi_static=quasi_static, warmup=bool(warmup), gap=int(self.last_gap))
         return cols
@@ -444,19 +445,22 @@ class StressEstimator:
             f += raw["gravity"] @ np.array([L["gx"][li], L["gy"][li]])
         return f
 
-    def field(self, link_id: int, kind: str = "dynamic") -> np.ndarray:
-        """(n_elements, 6) element stresses (Pa) over the whole link at the last instant:
-        ``static`` (the paper's static analysis, contact + joint forces) or ``dynamic`` (all loads,
-        mode acceleration with the link's current modal state)."""
+    def displacement(self, link_id: int, kind: str = "dynamic") -> np.ndarray:
+        """(3 n_s,) displacement field (m, mean-axis frame) of one link at the last instant:
+        ``static`` (the paper's static analysis, contact + joint forces, inertia relief) or
+        ``dynamic`` (all loads, mode acceleration with the link's current modal state)."""
         if self._last is None:
             raise RuntimeError("no instant yet: call update() first")
         if kind == "static":
-            u = self.link.static_displacement(self.load_vector(link_id, STATIC_GROUPS))
-        elif kind == "dynamic":
+            return self.link.static_displacement(self.load_vector(link_id, STATIC_GROUPS))
+        if kind == "dynamic":
             li = int(np.flatnonzero(self.links == link_id)[0])
             q = self._last["q"].sum(axis=0)[li]                  # state (groups, links, modes)
             p = self._last["p"].sum(axis=0)[li]
-            u = self.link.static_displacement(self.load_vector(link_id)) + self.link.modes @ (q - p / self._w2)
-        else:
-            raise ValueError("kind must be 'static' or 'dynamic'")
-        return self.link.element_stresses(u)
+            return self.link.static_displacement(self.load_vector(link_id)) + self.link.modes @ (q - p / self._w2)
+        raise ValueError("kind must be 'static' or 'dynamic'")
+
+    def field(self, link_id: int, kind: str = "dynamic") -> np.ndarray:
+        """(n_elements, 6) element-average stresses (Pa) over the whole link at the last instant
+        (the paper's Figures 15-16), ``kind`` as in :meth:`displacement`."""
+        return self.link.element_stresses(self.displacement(link_id, kind))

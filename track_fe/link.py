@@ -10,9 +10,13 @@ K u = P f is solved with u M-orthogonal to the rigid modes (u = F_e f, F_e = sum
 elastic modes of phi phi^T / omega^2). A statically determinate support would give the same
 stresses for a balanced load but support-dependent ones for a single load group.
 
-Stresses at a monitored element are element (Gauss-point) averages; the stress for a load f and
-modal state q is the mode-acceleration sum  sigma = H^T f + Psi^T (q - p / omega^2),  p = Phi^T f:
-the exact static response (all modes) plus the dynamic correction of the retained ones.
+Monitored stresses are read at a fixed point inside each monitored element (``monitor_point``;
+``monitor.sampling: average`` gives the element's Gauss-point average instead): point values
+moved 0-7 % between this mesh and one with 3x the elements, element averages 7-150 %, since the
+averaging volume changes with the mesh (bench/bench_fe.py --sensitivity). The stress for a load
+f and modal state q is the mode-acceleration sum  sigma = H^T f + Psi^T (q - p / omega^2),
+p = Phi^T f: the exact static response (all modes) plus the dynamic correction of the retained
+ones.
 
 Build (mesh, assembly, free-free modes, inertia-relief influences, load tables) takes a few
 seconds; the result is cached in ``.cache/track_fe/`` (repository root, else ``~/.cache``, or
@@ -53,9 +57,12 @@ _SOURCES = ("blocks.py", "mesh.py", "solid.py", "loads.py", "link.py")
 
 
 def monitor_point(mesh: LinkMesh, name: str) -> np.ndarray:
-    """Link-frame point (3,) m identifying a named monitored element (see config.MONITOR_POINTS).
-    All on the +z rail / half. ``rail_top_mid``: under the running surface at mid-span (x = 0), in
-    the middle of the web's width: the analogue of the paper's element 361."""
+    """Link-frame point (3,) m of a named monitored element (see config.MONITOR_POINTS), 1 mm
+    inside the surface it names, all on the +z rail / half. ``rail_top_mid``: 1 mm under the
+    running surface at mid-span (x = 0), mid-width of the web: the analogue of the paper's
+    element 361. ``rail_bottom_mid``: 1 mm above the rail foot at mid-span. ``plate_overhang_root``:
+    mid-thickness of the shoe plate at x = 0, 1 mm outboard of the web. ``grouser_root``: middle
+    grouser, 1 mm below the plate. ``bushing_boss``: 1 mm under the top of the front boss."""
     g = mesh.geometry
     B, P, d = g.rail_half_height, g.pitch / 2, 1e-3
     zw = 0.5 * sum(g.z_web)
@@ -232,6 +239,12 @@ class LinkModel:
         """Element containing a link-frame point (x, y, z) m."""
         return element_at(self.mesh, point)
 
+    def mode_shape(self, k: int) -> np.ndarray:
+        """(n_vertices, 3) displacement of the corner nodes in mode k (0-based), mass-normalised
+        (m kg^-0.5): for drawing the mesh deformed (the paper's Figure 13)."""
+        v = self._a["vertex_dofs"]
+        return self.modes[:, k].reshape(-1, 3)[v]
+
     # -- matrices and solves (assembled on demand, not cached on disk) ---------------------------
     @property
     def solid(self) -> Solid:
@@ -254,6 +267,20 @@ class LinkModel:
         F = np.asarray(f, dtype=float)
         U = _inertia_relief_solve(self._solve, s.M, self.rigid_modes, self._shift, F.reshape(F.shape[0], -1))
         return U.reshape(F.shape)
+
+    @property
+    def monitor_points(self) -> np.ndarray:
+        """(n_mon, 3) link-frame points where the monitored stresses are read (m)."""
+        return self._a["monitor_points"]
+
+    def monitored_stresses(self, u: np.ndarray) -> np.ndarray:
+        """(n_mon, 6) stresses (Pa) of displacement field u at the monitored elements, sampled as
+        configured (``monitor.sampling``: at the monitor point, or the element average)."""
+        m = self.config.material
+        pts = self.monitor_points if self.config.monitor.sampling == "point" else None
+        S = stress_operator(self.solid.basis, np.array(self.monitored_elements), m.youngs_modulus, m.poisson_ratio,
+                            points=pts)
+        return (S @ u).reshape(-1, 6)
 
     def element_stresses(self, u: np.ndarray) -> np.ndarray:
         """(n_elements, 6) element-average stresses (Pa) of a displacement field u (3 n_s,)."""
@@ -301,8 +328,10 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     w2 = w2[6:]
     t["modes"] = time.perf_counter()
     names = [x.strip() for x in fe_cfg.monitor.elements.split(",") if x.strip()]
-    monitored = np.array([element_at(mesh, monitor_point(mesh, nm)) for nm in names])
-    S = stress_operator(solid.basis, monitored, mat.youngs_modulus, mat.poisson_ratio)   # (6 n_mon, 3 n_s)
+    points = np.array([monitor_point(mesh, nm) for nm in names])
+    monitored = np.array([element_at(mesh, pt) for pt in points])
+    S = stress_operator(solid.basis, monitored, mat.youngs_modulus, mat.poisson_ratio,
+                        points=points if fe_cfg.monitor.sampling == "point" else None)   # (6 n_mon, 3 n_s)
     H = _inertia_relief_solve(solve, M, R, s, S.T.toarray())                             # (3 n_s, 6 n_mon)
     psi = (S @ Phi).T                                                                    # (n_modes, 6 n_mon)
     t["influence"] = time.perf_counter()
@@ -327,9 +356,10 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     t["tables"] = time.perf_counter()
     arrays = {
         "nodes": mesh.nodes, "hexes": mesh.hexes, "part": mesh.part, "offset": mesh.offset,
-        "doflocs": solid.doflocs, "mass": np.array(props["mass"]),
+        "doflocs": solid.doflocs, "vertex_dofs": solid.basis.nodal_dofs[0].astype(np.int64),
+        "mass": np.array(props["mass"]),
         "inertia": mass_properties(mesh.nodes, mesh.hexes, mat.density)["inertia"],
-        "omega": np.sqrt(w2), "modes": Phi, "monitored": monitored,
+        "omega": np.sqrt(w2), "modes": Phi, "monitored": monitored, "monitor_points": points,
         "psi": psi.reshape(n, len(names), 6), "H": H.reshape(-1, len(names), 6),
         "T_rail_x": x_tab, "T_rail": T_rail, "T_ground": T_ground,
         "T_bearing": np.stack(bear), "T_bearing_inv": np.stack(inv),

@@ -260,10 +260,27 @@ def stress_from_gradients(G: np.ndarray, dofs: np.ndarray, U: np.ndarray, E: flo
     return s[..., 0] if single else s
 
 
-def stress_operator(basis: Basis, elements: np.ndarray, E: float, nu: float) -> sp.csr_matrix:
+def point_gradients(basis: Basis, elements: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gradients of the 20 scalar basis functions of ``elements[k]`` at ``points[k]`` (m):
+    (G (n, 20, 3) 1/m, dofs (n, 20)), the point analogue of :func:`average_gradients`."""
+    elements = np.asarray(elements)
+    pts = np.asarray(points, dtype=float)
+    G = np.empty((len(elements), basis.Nbfun, 3))
+    dofs = np.empty((len(elements), basis.Nbfun), dtype=np.int64)
+    for k, (e, x) in enumerate(zip(elements, pts)):
+        X = basis.mapping.invF(x.reshape(3, 1, 1), tind=np.array([e]))[:, 0, :]     # (3, 1) reference point
+        b = Basis(basis.mesh, basis.elem, elements=np.array([e]), quadrature=(X, np.array([1.0])))
+        G[k] = np.stack([b.basis[i][0].grad[:, 0, 0] for i in range(b.Nbfun)])
+        dofs[k] = b.element_dofs[:, 0]
+    return G, dofs
+
+
+def stress_operator(basis: Basis, elements: np.ndarray, E: float, nu: float, points: np.ndarray | None = None
+                    ) -> sp.csr_matrix:
     """Sparse (6 n_el, 3 n_s) matrix S with S @ u = the element-average stresses of ``elements``
-    (row 6 e + k: component k of element elements[e], order sxx syy szz sxy syz szx)."""
-    G, dofs = average_gradients(basis, elements)
+    (row 6 e + k: component k of element elements[e], order sxx syy szz sxy syz szx); with
+    ``points`` (n_el, 3) m, the stresses at those points of the elements instead."""
+    G, dofs = average_gradients(basis, elements) if points is None else point_gradients(basis, elements, points)
     n_el = len(elements)
     lam, mu = lame(E, nu)
     rows, cols, vals = [], [], []

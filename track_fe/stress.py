@@ -80,13 +80,29 @@ def principal(s: np.ndarray) -> np.ndarray:
     return out.reshape(s.shape[:-1] + (3,))
 
 
+@numba.njit(cache=True)
+def _measures(s: np.ndarray, out: np.ndarray) -> None:
+    """out (5, n): von Mises, s1, s2, s3, tau_max of s (n, 6)."""
+    p = np.empty((s.shape[0], 3))
+    _principal(s, p)
+    for n in range(s.shape[0]):
+        sx, sy, sz, txy, tyz, tzx = s[n, 0], s[n, 1], s[n, 2], s[n, 3], s[n, 4], s[n, 5]
+        out[0, n] = math.sqrt(0.5 * ((sx - sy) ** 2 + (sy - sz) ** 2 + (sz - sx) ** 2)
+                              + 3.0 * (txy * txy + tyz * tyz + tzx * tzx))
+        out[1, n], out[2, n], out[3, n] = p[n, 0], p[n, 1], p[n, 2]
+        out[4, n] = 0.5 * (p[n, 0] - p[n, 2])
+
+
 def tau_max(p: np.ndarray) -> np.ndarray:
     """Maximum shear stress (s1 - s3)/2 from principal stresses (..., 3)."""
     return 0.5 * (p[..., 0] - p[..., 2])
 
 
 def measures(s: np.ndarray) -> dict[str, np.ndarray]:
-    """von_mises, s1, s2, s3, tau_max of components (..., 6)."""
-    p = principal(s)
-    return {"von_mises": von_mises(s), "s1": p[..., 0].copy(), "s2": p[..., 1].copy(), "s3": p[..., 2].copy(),
-            "tau_max": tau_max(p)}
+    """von_mises, s1, s2, s3, tau_max of components (..., 6); each a new contiguous array."""
+    s = np.asarray(s, dtype=float)
+    flat = np.ascontiguousarray(s.reshape(-1, 6))
+    out = np.empty((5, flat.shape[0]))
+    _measures(flat, out)
+    shape = s.shape[:-1]
+    return {k: out[i].reshape(shape) for i, k in enumerate(("von_mises", "s1", "s2", "s3", "tau_max"))}
