@@ -185,7 +185,8 @@ def main(argv=None) -> int:
     t_cold, link = best(lambda: LinkModel.from_yaml(cfg, cache=False), repeat=1 if args.quick else 2)
     LinkModel.from_yaml(cfg)                                   # make sure the cache exists
     t_warm, _ = best(lambda: LinkModel.from_yaml(cfg), repeat=5)
-    row("link build + modal analysis, cold (no cache)", f"{t_cold:.2f} s", "target < 5 s")
+    row("link build + modal analysis, cold (no cache)", f"{t_cold:.2f} s wall, {link.meta['build_cpu_time']:.2f} s CPU",
+        "target < 5 s")
     steps = ", ".join(f"{k} {v:.2f}" for k, v in link.meta["timings"].items())
     row("  of which (s)", steps)
     row("link model from the disk cache", f"{t_warm * 1e3:.0f} ms")

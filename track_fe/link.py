@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from track_fe.config import load_link_fe_config
 from track_fe.loads import bearing_loads, bearing_sites, body_loads, ground_distributions, rail_distributions
@@ -299,9 +300,17 @@ class LinkModel:
                 "centrifugal": a["L_centrifugal"], "gravity": a["L_gravity"]}
 
 
+def _node_graph(hexes: np.ndarray) -> sp.csr_matrix:
+    """Corner-node adjacency of a hex mesh (nodes sharing an element)."""
+    e = np.repeat(np.arange(len(hexes)), hexes.shape[1])
+    inc = sp.csr_matrix((np.ones(e.size), (hexes.ravel(), e)), shape=(int(hexes.max()) + 1, len(hexes)))
+    return (inc @ inc.T).tocsr()
+
+
 def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     """Everything a LinkModel holds, from the two configs (no cache). Returns (arrays, meta)."""
     t = {"start": time.perf_counter()}
+    cpu0 = time.process_time()
     mat, modal = fe_cfg.material, fe_cfg.modal
     geom = geometry_from_config(fe_cfg, chain)
     pin_mesh = build_link_mesh(geom)
@@ -315,17 +324,17 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     solve = factorize(solid.K + s * solid.M)
     t["factorisation"] = time.perf_counter()
     n = modal.n_modes
-    w2, Phi = eigenmodes(solid.K, solid.M, n + 6, shift=s, solve=solve)
-    rigid_f = np.sqrt(np.abs(w2[:6])) / (2 * np.pi)
-    if np.max(rigid_f) > 1.0 or np.sqrt(w2[6]) / (2 * np.pi) < 10 * modal.shift_hz:
-        raise RuntimeError(f"expected exactly six rigid-body modes (is the mesh connected?): {rigid_f} Hz")
+    n_parts, _ = connected_components(_node_graph(mesh.hexes), directed=False)
+    if n_parts != 1:
+        raise RuntimeError(f"the link mesh falls apart into {n_parts} pieces (more than six rigid-body modes)")
     R = rigid_modes(solid.doflocs)
     M = solid.M
-    Phi = Phi[:, 6:]
+    w2, Phi = eigenmodes(solid.K, M, n, shift=s, solve=solve, deflate=R)    # the six rigid modes deflated
     Phi = Phi - R @ np.linalg.solve(R.T @ M @ R, R.T @ (M @ Phi))    # exactly M-orthogonal to rigid motion
     L = np.linalg.cholesky(Phi.T @ (M @ Phi))
     Phi = np.linalg.solve(L, Phi.T).T
-    w2 = w2[6:]
+    if np.sqrt(w2[0]) / (2 * np.pi) < 10 * modal.shift_hz:
+        raise RuntimeError(f"first elastic mode at {np.sqrt(abs(w2[0])) / (2 * np.pi):.1f} Hz: a mechanism?")
     t["modes"] = time.perf_counter()
     names = [x.strip() for x in fe_cfg.monitor.elements.split(",") if x.strip()]
     points = np.array([monitor_point(mesh, nm) for nm in names])
@@ -374,5 +383,6 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
                        f"B{k}_shape": np.array(F.shape)})
     keys = list(t)
     timings = {k: t[k] - t[p] for p, k in zip(keys, keys[1:])}
-    meta = {"monitored_names": names, "timings": timings, "build_time": t[keys[-1]] - t["start"], "W": W}
+    meta = {"monitored_names": names, "timings": timings, "build_time": t[keys[-1]] - t["start"],
+            "build_cpu_time": time.process_time() - cpu0, "W": W}
     return arrays, meta

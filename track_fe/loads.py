@@ -71,39 +71,41 @@ def _z_breaks(mesh: LinkMesh) -> np.ndarray:
     return np.unique(np.round(mesh.nodes[:, 2], 12))
 
 
-def _line_distribution(basis: Basis, mesh: LinkMesh, segments: list[tuple[np.ndarray, np.ndarray, float]]
-                       ) -> np.ndarray:
-    """Scalar nodal weights (n_s,) of unit total force spread over ``segments`` (a, b, share)."""
+def _line_distributions(basis: Basis, mesh: LinkMesh, loads: list[list[tuple[np.ndarray, np.ndarray, float]]]
+                        ) -> np.ndarray:
+    """(n_s, n_loads) scalar nodal weights: load k is a unit total force spread uniformly over its
+    segments (a, b, share) along z, all shape functions evaluated in one call."""
     zb = _z_breaks(mesh)
-    pts, wts = [], []
-    for a, b, share in segments:
-        t = (zb - a[2]) / (b[2] - a[2])
-        p, w = line_points(a, b, t)
-        pts.append(p)
-        wts.append(share * w)
-    Q = shape_matrix(basis, mesh, np.vstack(pts))
-    return Q @ np.concatenate(wts)
+    pts, rows, wts = [], [], []
+    for k, segments in enumerate(loads):
+        for a, b, share in segments:
+            t = (zb - a[2]) / (b[2] - a[2])
+            p, w = line_points(a, b, t)
+            pts.append(p)
+            wts.append(share * w)
+            rows.append(np.full(len(w), k))
+    W = sp.csr_matrix((np.concatenate(wts), (np.arange(sum(len(w) for w in wts)), np.concatenate(rows))),
+                      shape=(sum(len(w) for w in wts), len(loads)))
+    return np.asarray((shape_matrix(basis, mesh, np.vstack(pts)) @ W).todense())
 
 
 def rail_distributions(basis: Basis, mesh: LinkMesh, x_table: np.ndarray) -> np.ndarray:
     """(n_s, n_x): nodal weights of a unit roller force at each x of ``x_table`` (link frame),
-    spread across the running surface of both rails (half each)."""
+    spread across the running surface of both rails (half each). A contact beyond the table is
+    applied at its end (the running surface is flat over |x| <= pitch/2)."""
     y = mesh.rail_top_y
-    out = np.empty((basis.N, len(x_table)))
-    for k, x in enumerate(x_table):
+    loads = []
+    for x in x_table:
         z0, z1 = mesh.rail_top_z(float(x))
-        segs = [(np.array([x, y, s * z0]), np.array([x, y, s * z1]), 0.5) for s in (1.0, -1.0)]
-        out[:, k] = _line_distribution(basis, mesh, segs)
-    return out
+        loads.append([(np.array([x, y, s * z0]), np.array([x, y, s * z1]), 0.5) for s in (1.0, -1.0)])
+    return _line_distributions(basis, mesh, loads)
 
 
 def ground_distributions(basis: Basis, mesh: LinkMesh) -> np.ndarray:
     """(n_s, 3): nodal weights of a unit ground force on each grouser tip line (full width)."""
     W2 = mesh.geometry.width / 2
-    out = np.empty((basis.N, 3))
-    for k, (x, y) in enumerate(mesh.grouser_tips):
-        out[:, k] = _line_distribution(basis, mesh, [(np.array([x, y, -W2]), np.array([x, y, W2]), 1.0)])
-    return out
+    return _line_distributions(basis, mesh, [[(np.array([x, y, -W2]), np.array([x, y, W2]), 1.0)]
+                                             for x, y in mesh.grouser_tips])
 
 
 def vector_load(dist: np.ndarray, force) -> np.ndarray:

@@ -225,7 +225,6 @@ def build_link_mesh(g: LinkGeometry) -> LinkMesh:
 
 # --- point location ---------------------------------------------------------------------------
 
-_VTK_TO_SKFEM = np.array([0, 4, 3, 1, 7, 5, 2, 6])
 
 
 def _trilinear(ref: np.ndarray) -> np.ndarray:

@@ -175,16 +175,32 @@ def default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
 
 
 def eigenmodes(K: sp.spmatrix, M: sp.spmatrix, n_modes: int, shift: float | None = None,
-               solve: Callable | None = None, tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+               solve: Callable | None = None, tol: float = 1e-10, deflate: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
     """Lowest ``n_modes`` eigenpairs of K phi = w^2 M phi by shift-invert Lanczos about
     ``-shift`` (a small negative shift keeps rigid-body modes of a free body apart). ``solve``:
-    a factorisation of ``K + shift M`` to reuse. Returns (w^2 (n_modes,) ascending, Phi (n, n_modes)
+    a factorisation of ``K + shift M`` to reuse. ``deflate`` (n, r): known null-space vectors of K
+    (rigid-body modes); the operator works in their M-orthogonal complement, so only the other
+    modes are sought (fewer Lanczos steps). Returns (w^2 (n_modes,) ascending, Phi (n, n_modes)
     M-orthonormal)."""
     s = default_shift(K, M) if shift is None else shift
     if solve is None:
         solve = factorize(K + s * M)
-    op = spla.LinearOperator(K.shape, matvec=solve, dtype=float)
     v0 = np.random.default_rng(12345).uniform(-1.0, 1.0, K.shape[0])   # generic start: every symmetry class
+    if deflate is not None:
+        R = np.asarray(deflate, dtype=float)
+        RM = (M @ R).T
+        G = np.linalg.inv(RM @ R)
+
+        def proj(u):
+            return u - R @ (G @ (RM @ u))
+
+        def base_solve(b, _solve=solve):
+            return proj(_solve(b))
+
+        solve = base_solve
+        v0 = proj(v0)
+    op = spla.LinearOperator(K.shape, matvec=solve, dtype=float)
     w2, Phi = spla.eigsh(K, k=n_modes, M=M, sigma=-s, which="LM", OPinv=op, tol=tol, v0=v0)
     order = np.argsort(w2)
     w2, Phi = w2[order], Phi[:, order]
