@@ -126,6 +126,9 @@ def test_gaps_are_bridged_exactly_for_linear_forcing(link):
         else:
             assert b["gap"] == 0
     assert gappy.lost_samples == len(lost) and gappy.restarts == 0
+    # the same step again: the previous answer, nothing advances
+    again = gappy.update(*inst, stride * 39)
+    assert gappy.duplicates == 1 and np.array_equal(comps(again), comps(b)) and gappy.restarts == 0
     # a step that goes back, or a gap longer than max_gap, restarts the filters (warm-up again)
     c = gappy.update(*inst, 0)
     assert gappy.restarts == 1 and c["warmup"]

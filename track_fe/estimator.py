@@ -24,8 +24,8 @@ Choices (documented here, configured in link_fe.yaml ``estimator``/``modal``):
 * **gaps**: the interval to the previous sample is (step - last_step) * step_dt. A longer one
   than expected (lost messages) is bridged as ONE interval with the forcing linear across it,
   using the exact recursion coefficients of that interval length (cached): the state stays
-  finite and exact for linear forcing. A gap longer than ``max_gap``, or a step that does not
-  advance, restarts the filters (warm-up again).
+  finite and exact for linear forcing. A gap longer than ``max_gap``, or a step that goes back,
+  restarts the filters (warm-up again); the same step again returns the previous output.
 * **damping**: one modal damping ratio for every mode (``modal.damping_ratio``).
 * **width**: planar forces are spread over the width as in :mod:`track_fe.loads`.
 * **groups** (``groups=True``): the loads of each group in :data:`LOAD_GROUPS` drive their own
@@ -113,6 +113,8 @@ class StressEstimator:
         self.restarts = 0
         self.lost_samples = 0            # samples missing in gaps bridged so far
         self.last_gap = 0                # samples missing before the latest sample
+        self.duplicates = 0              # repeated steps (answered with the previous output)
+        self._last_out = None
 
     @property
     def q(self) -> np.ndarray | None:
@@ -183,9 +185,13 @@ class StressEstimator:
         ``by_group=True`` and ``groups=True``, a dict group -> columns plus ``total``)."""
         if by_group and not self.groups:
             raise ValueError("per-group responses need StressEstimator(..., groups=True)")
+        step = int(step)
+        if self._last_step is not None and step == self._last_step and self._last_out is not None \
+                and self._last_out[0] == by_group:
+            self.duplicates += 1                               # the same instant again: nothing advances
+            return self._last_out[1]
         acc = self._acc(bodies, contacts, joints, self.groups)
         p = acc[..., : self._m]
-        step = int(step)
         restart = self._last_step is None
         self.last_gap = 0
         if not restart:
@@ -216,9 +222,11 @@ class StressEstimator:
         self._last = {"inputs": (bodies, contacts, joints), "q": q, "p": p}
         total = sig.sum(axis=0) if self.groups else sig[0]
         if not by_group:
-            return self._columns(total, step, False, warm)
-        out = {g: self._columns(sig[i], step, False, warm) for i, g in enumerate(LOAD_GROUPS)}
-        out["total"] = self._columns(total, step, False, warm)
+            out = self._columns(total, step, False, warm)
+        else:
+            out = {g: self._columns(sig[i], step, False, warm) for i, g in enumerate(LOAD_GROUPS)}
+            out["total"] = self._columns(total, step, False, warm)
+        self._last_out = (by_group, out)
         return out
 
     def static(self, bodies: dict, contacts: dict, joints: dict, step: int | None = None) -> dict:

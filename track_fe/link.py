@@ -155,9 +155,13 @@ class LinkModel:
 
     # -- construction ----------------------------------------------------------------------------
     @classmethod
-    def from_yaml(cls, path: str | Path, vehicle: str | Path | None = None, cache: bool = True) -> LinkModel:
-        """Load ``link_fe.yaml`` (and the vehicle.yaml it names, or ``vehicle``), build or reuse
-        the cached model."""
+    def from_yaml(cls, path: str | Path | None = None, vehicle: str | Path | None = None,
+                  cache: bool = True) -> LinkModel:
+        """Load ``link_fe.yaml`` (default: the project's, see track_twin.paths) and the
+        vehicle.yaml it names (or ``vehicle``); build the model or reuse the cached one."""
+        if path is None:
+            from track_twin.paths import default_config
+            path = default_config("link_fe.yaml")
         path = Path(path)
         fe_cfg, _ = load_link_fe_config(path)
         vpath = Path(vehicle) if vehicle is not None else path.parent / fe_cfg.vehicle_config
