@@ -11,13 +11,14 @@ simulate`` path uses, so a replay gives the live stresses):
    with the same ``step`` and stamp (and, if ``quasi_static``, a second message with the static
    analysis, ``quasi_static: true``).
 
-Lost samples: the step jump between two consecutive instants (in samples of
-``1/publish_rate_hz``) is measured; a gap of k samples is reported (count on /diagnostics) and the
-filters advance across it as one interval of (k+1) sample periods with the forcing taken linear
-between the two known instants (exact for that forcing, so the state stays finite and valid).
-Late start: the filters start from rest at the first instant received; the first
-``estimator.warmup_steps`` samples carry ``warmup: true``. Out-of-order and duplicate steps are
-dropped and counted; a burst (arrival rate above 3x the nominal rate) is reported.
+Lost samples: the estimator measures the step jump between two consecutive instants; a gap of k
+samples is reported (count on /diagnostics) and the filters advance across it as one interval of
+(k+1) sample periods with the forcing taken linear between the two known instants (exact for that
+forcing, so the state stays finite and valid); a gap longer than ``estimator.max_gap`` of
+link_fe.yaml restarts the filters. Late start: the filters start at rest (zero modal velocity, at
+the static deflection of the first instant received); the first ``estimator.warmup_steps``
+samples carry ``warmup: true``. Out-of-order and duplicate steps are dropped and counted; a burst
+(arrival rate above 3x the nominal rate) is reported.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ class StressNode:
         vcfg, _ = load_vehicle_config(resolve_config_path(suite_cfg.sim_node.vehicle_config))
         self.links = parse_link_list(p["monitored_links"])
         link = LinkModel.from_yaml(resolve_config_path(p["link_config"]))
-        self.est = StressEstimator(link, links=self.links, dt=1.0 / self.rate, gravity=vcfg.simulation.gravity)
+        self.est = StressEstimator(link, links=self.links, dt=1.0 / self.rate, gravity=vcfg.simulation.gravity,
+                                   step_dt=vcfg.simulation.dt)
         self.sync = StepSync(STATE_TOPICS, max_pending=2 * topic(STATE_TOPICS[0]).depth)
         self.health = HealthStatus(NAME)
         self.health.set("input", OK, "waiting for state topics")
@@ -61,14 +63,15 @@ class StressNode:
             t = topic(name)
             self.subs.append(node.create_subscription(message_class(t.type_name), name,
                                                       self._callback(name), qos_profile(t)))
-        self.last_t: float | None = None
         self.samples = 0
-        self.since_start = 0
-        self.gaps = 0
         self.latency = collections.deque(maxlen=2000)
         self.arrivals = collections.deque(maxlen=10000)
         self._sync_seen: dict[str, int] = {}
-        node.create_timer(min(0.2, suite_cfg.diagnostics.period), self._report)
+        from rclpy.clock import Clock, ClockType
+
+        # wall clock: under use_sim_time a ROS timer would not fire before the first /clock
+        node.create_timer(min(0.2, suite_cfg.diagnostics.period), self._report,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _callback(self, name: str):
         def cb(msg):
@@ -94,25 +97,18 @@ class StressNode:
 
         (bodies, t_ns, _), (contacts, _, _), (joints, _, _) = (msgs[t] for t in STATE_TOPICS)
         t = t_ns * 1e-9
-        intervals = 1
-        if self.last_t is not None:
-            intervals = int(round((t - self.last_t) * self.rate))
-            if intervals < 1:  # a time jump backwards with increasing step: treat as a restart
-                self.health.fault("time_jump", "input", f"sim time went back at step {step}; filters restarted")
-                self.est.reset()
-                self.since_start, intervals = 0, 1
-            elif intervals > 1:
-                self.gaps += intervals - 1
-                self.health.fault("gap", "input", f"{intervals - 1} sample(s) lost before step {step}; "
-                                  "filters advanced across the gap with linear forcing", lost_total=self.gaps)
-        self.last_t = t
-        cols = self.est.update(bodies, contacts, joints, step, intervals=intervals)
-        warm = self.since_start < self.est.warmup_steps
-        self.pub.publish(link_stress_msg(cols, step, t, quasi_static=False, warmup=warm))
+        restarts = self.est.restarts
+        cols = self.est.update(bodies, contacts, joints, step)
+        if self.est.last_gap:
+            self.health.fault("gap", "input", f"{self.est.last_gap} sample(s) lost before step {step}; filters "
+                              "advanced across the gap with linear forcing", lost_total=self.est.lost_samples)
+        if self.est.restarts > restarts:
+            self.health.fault("restart", "input", f"filters restarted at step {step} (gap longer than "
+                              f"{self.est.max_gap} s or step went back)")
+        self.pub.publish(link_stress_msg(cols, step, t))
         if self.p["quasi_static"]:
-            self.pub.publish(link_stress_msg(self.est.static(bodies, contacts, joints), step, t, quasi_static=True))
+            self.pub.publish(link_stress_msg(self.est.static(bodies, contacts, joints, step), step, t))
         self.samples += 1
-        self.since_start += 1
         first_recv = min(m[2] for m in msgs.values())
         self.latency.append(time.perf_counter() - first_recv)
 
@@ -121,7 +117,7 @@ class StressNode:
         now = time.perf_counter()
         rate = sum(1 for a in self.arrivals if a > now - 1.0) / len(STATE_TOPICS)
         lat = np.array(self.latency) * 1e3 if self.latency else np.zeros(1)
-        values = dict(samples=self.samples, lost_samples=self.gaps, pending=self.sync.pending,
+        values = dict(samples=self.samples, lost_samples=self.est.lost_samples, pending=self.sync.pending,
                       latency_p50_ms=f"{np.percentile(lat, 50):.3f}", latency_p99_ms=f"{np.percentile(lat, 99):.3f}",
                       input_rate_hz=f"{rate:.1f}", **{f"sync_{k}": v for k, v in self.sync.counts.items()})
         for kind in ("duplicate", "late", "incomplete", "overflow"):

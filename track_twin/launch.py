@@ -125,8 +125,10 @@ class Launcher:
         n_subs = 1 + (1 if self.record else 0)
         self.children: dict[str, Child] = {}
         if self.record:
+            spec = self.cfg.recorder.topics.strip()
+            topics = [] if spec == "all" else ["--topics", *(t.strip() for t in spec.split(","))]
             self.children["record"] = Child("record", [py, "-m", "track_twin.record", "-o", str(self.record),
-                                                       "--topics", self.cfg.recorder.topics])
+                                                       *topics])
         self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base])
         self.children["sim"] = Child("sim", [py, "-m", "track_sim.node", *base, "--wait-subscribers", str(n_subs),
                                              "--wait-timeout", str(self.cfg.launcher.discovery_timeout),

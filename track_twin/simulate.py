@@ -80,7 +80,7 @@ def simulate(out: Path, duration: float, params: Path | None = None, progress: b
                           f"1/{rate} Hz is not a whole number of integration steps of {sim.dt} s")
     links = parse_link_list(suite.stress_node.monitored_links)
     est = StressEstimator(LinkModel.from_yaml(resolve_config_path(suite.stress_node.link_config)), links=links,
-                          dt=1.0 / rate, gravity=vcfg.simulation.gravity)
+                          dt=1.0 / rate, gravity=vcfg.simulation.gravity, step_dt=sim.dt)
     stream = StateStream(vcfg, suite.sim_node.markers_rate_hz, suite.sim_node.joint_states)
     quasi_static = suite.stress_node.quasi_static
     period = suite.diagnostics.period
@@ -105,12 +105,10 @@ def simulate(out: Path, duration: float, params: Path | None = None, progress: b
             for topic, msg in stream.messages(snap.t, snap.step, snap.bodies, snap.contacts, snap.joints):
                 bag.write(topic, encode(msg), t_ns)
             cols = est.update(snap.bodies, snap.contacts, snap.joints, snap.step)
-            bag.write("/track/link_stress", encode(link_stress_msg(cols, snap.step, snap.t, False,
-                                                                   count < est.warmup_steps)), t_ns)
+            bag.write("/track/link_stress", encode(link_stress_msg(cols, snap.step, snap.t)), t_ns)
             if quasi_static:
-                bag.write("/track/link_stress", encode(link_stress_msg(est.static(snap.bodies, snap.contacts,
-                                                                                  snap.joints), snap.step, snap.t,
-                                                                       True)), t_ns)
+                static = est.static(snap.bodies, snap.contacts, snap.joints, snap.step)
+                bag.write("/track/link_stress", encode(link_stress_msg(static, snap.step, snap.t)), t_ns)
             vm = np.asarray(cols["von_mises"])
             for k in links:
                 peak[k] = max(peak[k], float(vm[cols["link_id"] == k].max(initial=0.0)))

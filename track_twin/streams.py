@@ -48,8 +48,10 @@ class StateStream:
         return out
 
 
-def link_stress_msg(cols: dict, step: int, t: float, quasi_static: bool = False, warmup: bool = False):
-    """A LinkStress message from the estimator's columns."""
+def link_stress_msg(cols: dict, step: int, t: float):
+    """A LinkStress message from the estimator's columns (their ``quasi_static`` and ``warmup``
+    flags included)."""
     from track_msgs.msg import LinkStress
 
-    return to_msg(LinkStress, cols, step, t, frame_id="link", quasi_static=bool(quasi_static), warmup=bool(warmup))
+    return to_msg(LinkStress, cols, step, t, frame_id="link", quasi_static=bool(cols.get("quasi_static", False)),
+                  warmup=bool(cols.get("warmup", False)))
