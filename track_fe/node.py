@@ -52,6 +52,7 @@ class StressNode:
         link = LinkModel.from_yaml(resolve_config_path(p["link_config"]))
         self.est = StressEstimator(link, links=self.links, dt=1.0 / self.rate, gravity=vcfg.simulation.gravity,
                                    step_dt=vcfg.simulation.dt)
+        self._warm_estimator()
         self.sync = StepSync(STATE_TOPICS, max_pending=2 * topic(STATE_TOPICS[0]).depth)
         self.health = HealthStatus(NAME)
         self.health.set("input", OK, "waiting for state topics")
@@ -72,6 +73,18 @@ class StressNode:
         # wall clock: under use_sim_time a ROS timer would not fire before the first /clock
         node.create_timer(min(0.2, suite_cfg.diagnostics.period), self._report,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _warm_estimator(self) -> None:
+        """Run the estimator once on a synthetic instant and reset it, so its compiled kernels are
+        loaded before the first real message (else the first samples wait for the JIT and arrive
+        late in a burst)."""
+        from track_fe.synthetic import synthetic_instant
+
+        b, c, j = synthetic_instant()
+        self.est.update(b, c, j, 0)
+        self.est.update(b, c, j, self.est.stride)
+        self.est.static(b, c, j, 0)
+        self.est.reset()
 
     def _callback(self, name: str):
         def cb(msg):

@@ -15,7 +15,8 @@ parameters), the simulator's snapshot columns copied into messages out; no physi
   state; published time and step keep increasing, so consumers and bags see one monotonic stream).
 * ``SimulationDiverged``: an ERROR diagnostic with the message, then a clean stop, exit code 3.
 * Before the first sample it waits (up to ``--wait-timeout``) until ``--wait-subscribers`` N
-  subscriptions have matched each state topic, so a recorder and a stress node miss nothing.
+  subscriptions have matched each state topic and ``--wait-others`` M each of its other topics
+  (/clock, /joint_states, /track/markers), so a recorder and a stress node miss nothing.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ NAME = "track_sim_node"
 class SimNode:
     """Owns the rclpy node, the simulator and the stepping thread."""
 
-    def __init__(self, node, suite_cfg, wait_subscribers: int = 0, wait_timeout: float = 30.0):
+    def __init__(self, node, suite_cfg, wait_subscribers: int = 0, wait_timeout: float = 30.0, wait_others: int = 0):
         from std_msgs.msg import Float64
         from std_srvs.srv import Trigger
 
@@ -60,6 +61,7 @@ class SimNode:
         self.every = int(round(every))
         self.stream = StateStream(self.vcfg, p["markers_rate_hz"], p["joint_states"])
         self.wait_subscribers = wait_subscribers
+        self.wait_others = wait_others
         self.wait_timeout = wait_timeout
 
         self.health = HealthStatus(NAME)
@@ -120,16 +122,20 @@ class SimNode:
 
     # ---- the stepping thread -------------------------------------------------------------------
     def _wait_for_subscribers(self) -> bool:
-        if self.wait_subscribers <= 0:
-            return True
+        need = {t: self.wait_subscribers for t in STATE_TOPICS}
+        others = ["/clock"] + (["/joint_states"] if self.p["joint_states"] else []) + \
+                 (["/track/markers"] if self.p["markers_rate_hz"] > 0 else [])
+        need.update({t: self.wait_others for t in others})
+        need = {t: n for t, n in need.items() if n > 0}
         deadline = time.monotonic() + self.wait_timeout
         while not self._stop.is_set():
-            counts = [self.pubs[t].get_subscription_count() for t in STATE_TOPICS]
-            if min(counts) >= self.wait_subscribers:
+            short = {t: self.pubs[t].get_subscription_count() for t, n in need.items()
+                     if self.pubs[t].get_subscription_count() < n}
+            if not short:
                 return True
             if time.monotonic() > deadline:
-                self.health.set("simulation", ERROR, f"only {min(counts)} of {self.wait_subscribers} "
-                                f"subscribers matched within {self.wait_timeout} s")
+                self.health.set("simulation", ERROR, f"subscribers did not match within {self.wait_timeout} s: "
+                                + ", ".join(f"{t} {c}/{need[t]}" for t, c in short.items()))
                 return False
             time.sleep(0.01)
         return False
@@ -221,7 +227,7 @@ def _make(ros_args, own) -> int:
     suite_cfg, _ = load_suite_params(own.params)
     rclpy.init(args=["track-sim-node", *ros_args])
     node = rclpy.create_node(NAME)
-    sn = SimNode(node, suite_cfg, own.wait_subscribers, own.wait_timeout)
+    sn = SimNode(node, suite_cfg, own.wait_subscribers, own.wait_timeout, own.wait_others)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     sn.thread.start()
@@ -244,6 +250,8 @@ def _make(ros_args, own) -> int:
 def _add_args(p) -> None:
     p.add_argument("--wait-subscribers", type=int, default=0,
                    help="wait until this many subscriptions matched each state topic before the first sample")
+    p.add_argument("--wait-others", type=int, default=0,
+                   help="wait until this many subscriptions matched each other topic (/clock, /joint_states, ...)")
     p.add_argument("--wait-timeout", type=float, default=30.0, help="seconds to wait for them (then exit 4)")
 
 

@@ -62,6 +62,7 @@ class Child:
         self.proc = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      bufsize=1, start_new_session=True, preexec_fn=_die_with_parent)
         threading.Thread(target=self._pump, args=(self.proc, quiet), daemon=True).start()
+        print(f"[launcher] started {self.name} (pid {self.proc.pid})", flush=True)
 
     def _pump(self, proc: subprocess.Popen, quiet: bool) -> None:
         for line in proc.stdout:
@@ -131,6 +132,7 @@ class Launcher:
                                                        *topics])
         self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base])
         self.children["sim"] = Child("sim", [py, "-m", "track_sim.node", *base, "--wait-subscribers", str(n_subs),
+                                             "--wait-others", "1" if self.record else "0",
                                              "--wait-timeout", str(self.cfg.launcher.discovery_timeout),
                                              *(extra_sim_args or []), *ros])
         self.last_state_step = -1

@@ -63,7 +63,8 @@ def simulate(out: Path, duration: float, params: Path | None = None, progress: b
     from track_fe import LinkModel, StressEstimator
     from track_sim import Simulator, Vehicle
     from track_sim.config import load_vehicle_config
-    from track_twin.bag import BagWriter, encode, qos_for
+    from track_twin.bag import BagWriter, encode
+    from track_twin.bag.topics import offered_qos_for
     from track_twin.convert import stamp_of
     from track_twin.streams import StateStream, link_stress_msg
 
@@ -95,7 +96,7 @@ def simulate(out: Path, duration: float, params: Path | None = None, progress: b
     with BagWriter(out, overwrite=overwrite, custom_data={"track_twin.source": "track-twin simulate"}) as bag:
         for t in TOPICS:
             if t.publisher in ("sim", "stress", "every node"):
-                bag.add_topic(t.name, t.type_name, qos_profiles=[qos_for(t.name)])
+                bag.add_topic(t.name, t.type_name, qos_profiles=[offered_qos_for(t.name)])
         sim.settle()
         epoch = time.time_ns() - int(round(sim.t * 1e9))
         next_diag = sim.t
