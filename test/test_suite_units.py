@@ -104,3 +104,39 @@ def test_columns_roundtrip_through_message():
         to_msg(msgs.ContactForces, bad, 1, 0.0)
     with pytest.raises(KeyError, match="penetration"):
         to_msg(msgs.ContactForces, {k: v for k, v in cols.items() if k != "penetration"}, 1, 0.0)
+
+
+def _state_columns():
+    rng = np.random.default_rng(0)
+    b = {"body_id": np.arange(1, 55, dtype=np.uint16), **{k: rng.normal(size=54) for k in
+                                                           "x y theta vx vy omega ax ay alpha".split()}}
+    c = {"link_id": np.array([13, 20, 54], np.uint16), "partner_id": np.array([1, 5, 3], np.uint16),
+         **{k: rng.normal(size=3) for k in "px py fx fy normal_force penetration".split()}}
+    return b, c
+
+
+@pytest.mark.parametrize("fault, mutate, kind, words", [
+    ("nan", lambda b, c: b["vx"].__setitem__(7, np.nan), "non_finite", "vx[7]"),
+    ("inf", lambda b, c: c["fy"].__setitem__(1, -np.inf), "non_finite", "fy[1]"),
+    ("ragged", lambda b, c: c.__setitem__("px", np.zeros(2)), "length_mismatch", "different lengths"),
+    ("unknown link", lambda b, c: c["link_id"].__setitem__(2, 60), "unknown_id", "link_id 60"),
+    ("unknown partner", lambda b, c: c["partner_id"].__setitem__(0, 2), "unknown_id", "partner_id 2"),
+    ("unknown body", lambda b, c: b["body_id"].__setitem__(0, 0), "unknown_id", "body_id 0"),
+    ("duplicate body", lambda b, c: b["body_id"].__setitem__(20, 20), "duplicate_id", "body_id 20"),
+])
+def test_validate_names_each_fault(fault, mutate, kind, words):
+    from track_twin.validate import check_columns
+
+    b, c = _state_columns()
+    assert check_columns("/track/body_states", b) is None and check_columns("/track/contacts", c) is None
+    mutate(b, c)
+    got = check_columns("/track/body_states", b) or check_columns("/track/contacts", c)
+    assert got is not None and got[0] == kind and words in got[1], got
+
+
+def test_validate_missing_link():
+    from track_twin.validate import check_columns
+
+    b, _ = _state_columns()
+    b = {k: np.delete(v, 30) for k, v in b.items()}  # body 31 = link 31 gone
+    assert check_columns("/track/body_states", b) == ("missing_body", "/track/body_states: link 31 missing")

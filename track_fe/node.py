@@ -65,6 +65,7 @@ class StressNode:
             self.subs.append(node.create_subscription(message_class(t.type_name), name,
                                                       self._callback(name), qos_profile(t)))
         self.samples = 0
+        self.last_step = -1
         self.latency = collections.deque(maxlen=2000)
         self.arrivals = collections.deque(maxlen=10000)
         self._sync_seen: dict[str, int] = {}
@@ -89,7 +90,23 @@ class StressNode:
     def _callback(self, name: str):
         def cb(msg):
             self._on_message(name, msg)
+            self._drain()
         return cb
+
+    def _drain(self, limit: int = 60) -> None:
+        """Take the messages already waiting on the state subscriptions right here, instead of one
+        executor dispatch each (rclpy spends ~0.1-0.2 ms per dispatch: at 3 x 500 Hz that is most of
+        the latency budget). Bounded, so timers and services still get their turn."""
+        for _ in range(limit):
+            took = False
+            for name, sub in zip(STATE_TOPICS, self.subs):
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, False)
+                if got is not None:
+                    took = True
+                    self._on_message(name, got[0])
+            if not took:
+                return
 
     def _on_message(self, name: str, msg) -> None:
         from track_twin.convert import time_ns, to_columns
@@ -122,6 +139,7 @@ class StressNode:
         if self.p["quasi_static"]:
             self.pub.publish(link_stress_msg(self.est.static(bodies, contacts, joints, step), step, t))
         self.samples += 1
+        self.last_step = step
         first_recv = min(m[2] for m in msgs.values())
         self.latency.append(time.perf_counter() - first_recv)
 
@@ -130,7 +148,8 @@ class StressNode:
         now = time.perf_counter()
         rate = sum(1 for a in self.arrivals if a > now - 1.0) / len(STATE_TOPICS)
         lat = np.array(self.latency) * 1e3 if self.latency else np.zeros(1)
-        values = dict(samples=self.samples, lost_samples=self.est.lost_samples, pending=self.sync.pending,
+        values = dict(samples=self.samples, last_step=self.last_step, lost_samples=self.est.lost_samples,
+                      pending=self.sync.pending,
                       latency_p50_ms=f"{np.percentile(lat, 50):.3f}", latency_p99_ms=f"{np.percentile(lat, 99):.3f}",
                       input_rate_hz=f"{rate:.1f}", **{f"sync_{k}": v for k, v in self.sync.counts.items()})
         for kind in ("duplicate", "late", "incomplete", "overflow"):

@@ -193,7 +193,7 @@ class SimNode:
                 now = time.monotonic()
                 if now - win_wall >= 1.0:
                     achieved = (sim.t - win_sim) / (now - win_wall)
-                    values = dict(sim_time=f"{sim.t + self.t_offset:.3f}", step=self.last_step,
+                    values = dict(sim_time=f"{sim.t + self.t_offset:.3f}", last_step=self.last_step,
                                   achieved_rtf=f"{achieved:.3f}", requested_rtf=rtf, slips=self.slips,
                                   published=self.published,
                                   sprocket_speed=f"{getattr(sim, 'sprocket_speed', float('nan')):.4f}")

@@ -13,7 +13,9 @@ first sample:
 
 Stopping (``--duration`` reached, Ctrl-C, SIGTERM, or a node failure) goes the other way: the
 simulation stops first, the launcher waits until the stress node has answered the last published
-step (drain), then SIGINTs the stress node and finally the recorder, which finalises the bag. A
+step (drain: both nodes report their last step on /diagnostics, so the launcher subscribes to
+nothing at the sample rate), then SIGINTs the stress node and finally the recorder, which
+finalises the bag. A
 child that does not exit within ``launcher.shutdown_timeout`` gets SIGTERM, then SIGKILL. Children
 run in their own sessions (a terminal's Ctrl-C reaches only the launcher, which keeps the order)
 and die with the launcher if it is killed (PR_SET_PDEATHSIG).
@@ -35,7 +37,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from track_twin.bag.cdr import header_step
 from track_twin.nodeutil import EXIT_CONFIG, EXIT_DISCOVERY, EXIT_DIVERGED, EXIT_OK
 
 EXIT_NODE_FAILED, EXIT_RESTARTED = 5, 6
@@ -137,7 +138,6 @@ class Launcher:
                                              *(extra_sim_args or []), *ros])
         self.last_state_step = -1
         self.last_stress_step = -1
-        self.last_stress_wall = 0.0
         self.stress_matched = 0
         self.sim_status = ""
         self._stop = threading.Event()
@@ -147,31 +147,23 @@ class Launcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
 
-        from track_twin.topics import message_class, qos_profile, topic
+        from track_twin.topics import qos_profile
 
         self._ctx = rclpy.Context()
         rclpy.init(context=self._ctx, args=["track-twin-up"])
         self.node = rclpy.create_node("track_twin_launcher", context=self._ctx, start_parameter_services=False)
-        for name, attr in (("/track/body_states", "last_state_step"), ("/track/link_stress", "last_stress_step")):
-            t = topic(name)
-            self.node.create_subscription(message_class(t.type_name), name, self._step_cb(attr), qos_profile(t),
-                                          raw=True)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos_profile("/diagnostics"))
         from rclpy.executors import SingleThreadedExecutor
 
         self._ex = SingleThreadedExecutor(context=self._ctx)
         self._ex.add_node(self.node)
 
-    def _step_cb(self, attr: str):
-        def cb(data: bytes) -> None:
-            setattr(self, attr, header_step(data))
-            if attr == "last_stress_step":
-                self.last_stress_wall = time.monotonic()
-        return cb
-
     def _on_diag(self, msg) -> None:
         for st in msg.status:
             vals = {kv.key: kv.value for kv in st.values}
+            if "last_step" in vals and st.name.startswith(("track_sim_node:", "track_stress_node:")):
+                attr = "last_state_step" if st.name.startswith("track_sim_node:") else "last_stress_step"
+                setattr(self, attr, max(getattr(self, attr), int(vals["last_step"])))
             if st.name.startswith("track_stress_node: publisher"):
                 self.stress_matched = int(vals.get("matched_subscribers", "0"))
             elif st.name.startswith("track_sim_node: pace") or st.name.startswith("track_sim_node: simulation"):
@@ -230,7 +222,7 @@ class Launcher:
         need = 1 if rec else 0
         ok = self._wait("the stress node and recorder to subscribe and match", lambda: (
             self._subscribers("/track/body_states", "track_stress_node") >= 1
-            and (rec is None or self.node.count_subscribers("/track/link_stress") >= 2)
+            and (rec is None or self.node.count_subscribers("/track/link_stress") >= 1)
             and self.stress_matched >= need), timeout)
         if not ok:
             return self._shutdown(self._failure_code(EXIT_DISCOVERY))

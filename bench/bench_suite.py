@@ -1,0 +1,176 @@
+"""Benchmarks of the suite (issue 5). Prints tables; run on a quiet machine.
+
+    .venv/bin/python bench/bench_suite.py accuracy   # live-path accuracy vs publish rate (no DDS)
+    .venv/bin/python bench/bench_suite.py live --duration 60   # paced suite: keeps up? latency
+    .venv/bin/python bench/bench_suite.py simulate   # batch path wall time for one revolution
+
+accuracy: the stress node sees only the published samples, and a live run gives the offline
+result on those samples to round-off (test_suite_dds), so the live path at rate R is the
+estimator fed every (1/R)/dt-th simulation step. We compare, at the monitored element of link 13
+(rail top, the paper's element 361 analogue), the von Mises history against the same estimator fed
+every integration step: peak and RMS difference over one track revolution.
+
+live: ``track-twin up`` paced at real time with all 42 links monitored and the recorder on, for
+``--duration`` s; from the bag: lost samples on every reliable topic, the receive-time lag from
+each BodyStates to the LinkStress of the same step (both received by the recorder: state message
+-> stress message latency), its p50/p99 in the first and the last 10 s (backlog growth), and the
+stress node's own in-node latency from its diagnostics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+
+def revolution_time(sim) -> float:
+    """Time for link 13 to come back to the sprocket: chain length over the track speed, plus half
+    the drive ramp (a cosine ramp covers half the distance of the steady speed in its time)."""
+    cfg = sim.vehicle.config if hasattr(sim.vehicle, "config") else None
+    from track_sim.config import load_vehicle_config
+
+    cfg = cfg or load_vehicle_config(REPO / "config" / "vehicle.yaml")[0]
+    length = cfg.chain.links * cfg.chain.pitch
+    v = cfg.drive.sprocket_speed * cfg.sprocket.teeth * cfg.sprocket.tooth_pitch / (2 * np.pi)
+    return length / v + cfg.drive.ramp_time / 2
+
+
+def cmd_accuracy(args) -> None:
+    from track_fe import LinkModel, StressEstimator
+    from track_sim import Simulator, Vehicle
+
+    veh = Vehicle.from_yaml(REPO / "config" / "vehicle.yaml")
+    sim = Simulator(veh)
+    sim.settle()
+    duration = args.duration or revolution_time(sim)
+    t0 = time.perf_counter()
+    snaps = [(s.step, s.bodies, s.contacts, s.joints) for s in sim.run(duration=duration, every=1)]
+    print(f"simulated {duration:.2f} s at dt {sim.dt:g} s ({len(snaps)} steps) in {time.perf_counter() - t0:.1f} s")
+    link = LinkModel.from_yaml()
+    mon = list(link.monitored_names).index("rail_top_mid")
+
+    def history(every: int) -> tuple[np.ndarray, np.ndarray]:
+        est = StressEstimator(link, links=[13], dt=every * sim.dt, gravity=9.81, step_dt=sim.dt)
+        t, vm = [], []
+        for step, b, c, j in snaps[every - 1::every]:
+            cols = est.update(b, c, j, step)
+            t.append(step * sim.dt)
+            vm.append(cols["von_mises"][mon])
+        return np.array(t), np.array(vm)
+
+    t_ref, ref = history(1)
+    peak_ref = ref.max()
+    print(f"reference: every step ({1 / sim.dt:.0f} Hz), peak von Mises at link 13 rail_top_mid "
+          f"{peak_ref / 1e6:.2f} MPa at t = {t_ref[ref.argmax()]:.3f} s")
+    print(f"{'rate Hz':>8} {'every':>6} {'peak MPa':>9} {'peak diff %':>12} {'RMS diff MPa':>13} {'RMS diff %':>11}")
+    for rate in args.rates:
+        every = int(round(1.0 / (rate * sim.dt)))
+        if abs(every * sim.dt * rate - 1) > 1e-9:
+            print(f"{rate:8.0f}  (not a whole number of steps, skipped)")
+            continue
+        t, vm = history(every)
+        r = np.interp(t, t_ref, ref)  # the reference at the same instants
+        rms = np.sqrt(np.mean((vm - r) ** 2))
+        print(f"{rate:8.0f} {every:6d} {vm.max() / 1e6:9.2f} {100 * (vm.max() - peak_ref) / peak_ref:12.2f} "
+              f"{rms / 1e6:13.3f} {100 * rms / np.sqrt(np.mean(ref**2)):11.2f}")
+
+
+def _rss_kb(pid: int) -> int:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS"):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
+def cmd_live(args) -> None:
+    from track_twin.bag import BagReader
+    from track_twin.bag.cdr import header_step
+
+    env = dict(os.environ)
+    env.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / "bag"
+        t0 = time.monotonic()
+        p = subprocess.run([sys.executable, "-m", "track_twin.cli", "up", "--duration", str(args.duration),
+                            "--record", str(bag), "--quiet"], env=env, capture_output=True, text=True)
+        wall = time.monotonic() - t0
+        if p.returncode != 0:
+            print(p.stdout[-3000:], p.stderr[-3000:])
+            raise SystemExit(f"track-twin up failed ({p.returncode})")
+        r = BagReader(bag)
+        recv: dict[str, dict[int, int]] = {}
+        for m in r.messages(["/track/body_states", "/track/link_stress"]):
+            recv.setdefault(m.topic, {})[header_step(m.raw)] = m.log_time
+        diag = []
+        for _, t, msg in r.decoded(["/diagnostics"]):
+            for st in msg.status:
+                if st.name == "track_stress_node: output":
+                    v = {kv.key: kv.value for kv in st.values}
+                    diag.append((t, float(v["latency_p50_ms"]), float(v["latency_p99_ms"]), int(v["pending"])))
+        counts = {k: v.message_count for k, v in r.topics.items()}
+    rate = 500.0
+    expected = int(round(args.duration * rate))
+    states, stress = recv["/track/body_states"], recv["/track/link_stress"]
+    steps = sorted(states)
+    lag = np.array([(stress[s] - states[s]) * 1e-6 for s in steps if s in stress])
+    n10 = int(10 * rate)
+    print(f"track-twin up --duration {args.duration:g} (real time, 42 links, recorder on): wall {wall:.1f} s")
+    print(f"{'topic':28s} {'messages':>9} {'expected':>9}")
+    for topic in ("/clock", "/track/body_states", "/track/contacts", "/track/joint_forces", "/joint_states",
+                  "/track/link_stress"):
+        print(f"{topic:28s} {counts.get(topic, 0):9d} {expected:9d}")
+    print(f"state -> stress latency at the recorder, ms: p50 {np.percentile(lag, 50):.2f}  "
+          f"p99 {np.percentile(lag, 99):.2f}  max {lag.max():.1f}")
+    print(f"  first 10 s: p50 {np.percentile(lag[:n10], 50):.2f} p99 {np.percentile(lag[:n10], 99):.2f};  "
+          f"last 10 s: p50 {np.percentile(lag[-n10:], 50):.2f} p99 {np.percentile(lag[-n10:], 99):.2f}")
+    if diag:
+        d = np.array(diag)
+        print(f"stress node in-node latency (1 s windows), ms: p50 median {np.median(d[:, 1]):.2f}, "
+              f"p99 median {np.median(d[:, 2]):.2f}, p99 worst {d[:, 2].max():.2f}; pending max {int(d[:, 3].max())}")
+
+
+def cmd_simulate(args) -> None:
+    from track_sim import Simulator, Vehicle
+    from track_twin.simulate import simulate
+
+    rev = revolution_time(Simulator(Vehicle.from_yaml(REPO / "config" / "vehicle.yaml")))
+    with tempfile.TemporaryDirectory() as tmp:
+        s = simulate(Path(tmp) / "bag", args.duration or rev, progress=False)
+        size = sum(f.stat().st_size for f in (Path(tmp) / "bag").iterdir())
+    print(f"track-twin simulate, one revolution ({s.sim_time:.2f} s, {s.samples} samples, 42 links): wall "
+          f"{s.wall_time:.1f} s, RTF {s.sim_time / s.wall_time:.2f}, bag {size / 1e6:.1f} MB")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    a = sub.add_parser("accuracy")
+    a.add_argument("--duration", type=float, default=None, help="default: one revolution")
+    a.add_argument("--rates", type=float, nargs="+", default=[2500, 1250, 500, 250, 125])
+    a.set_defaults(func=cmd_accuracy)
+    b = sub.add_parser("live")
+    b.add_argument("--duration", type=float, default=60.0)
+    b.set_defaults(func=cmd_live)
+    c = sub.add_parser("simulate")
+    c.add_argument("--duration", type=float, default=None)
+    c.set_defaults(func=cmd_simulate)
+    args = p.parse_args()
+    args.func(args)
+
+
+if __name__ == "__main__":
+    main()
