@@ -33,18 +33,6 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 
-def revolution_time(sim) -> float:
-    """Time for link 13 to come back to the sprocket: chain length over the track speed, plus half
-    the drive ramp (a cosine ramp covers half the distance of the steady speed in its time)."""
-    cfg = sim.vehicle.config if hasattr(sim.vehicle, "config") else None
-    from track_sim.config import load_vehicle_config
-
-    cfg = cfg or load_vehicle_config(REPO / "config" / "vehicle.yaml")[0]
-    length = cfg.chain.links * cfg.chain.pitch
-    v = cfg.drive.sprocket_speed * cfg.sprocket.teeth * cfg.sprocket.tooth_pitch / (2 * np.pi)
-    return length / v + cfg.drive.ramp_time / 2
-
-
 def cmd_accuracy(args) -> None:
     from track_fe import LinkModel, StressEstimator
     from track_sim import Simulator, Vehicle
@@ -52,7 +40,7 @@ def cmd_accuracy(args) -> None:
     veh = Vehicle.from_yaml(REPO / "config" / "vehicle.yaml")
     sim = Simulator(veh)
     sim.settle()
-    duration = args.duration or revolution_time(sim)
+    duration = args.duration or veh.revolution_time
     t0 = time.perf_counter()
     snaps = [(s.step, s.bodies, s.contacts, s.joints) for s in sim.run(duration=duration, every=1)]
     print(f"simulated {duration:.2f} s at dt {sim.dt:g} s ({len(snaps)} steps) in {time.perf_counter() - t0:.1f} s")
@@ -144,10 +132,10 @@ def cmd_live(args) -> None:
 
 
 def cmd_simulate(args) -> None:
-    from track_sim import Simulator, Vehicle
+    from track_sim import Vehicle
     from track_twin.simulate import simulate
 
-    rev = revolution_time(Simulator(Vehicle.from_yaml(REPO / "config" / "vehicle.yaml")))
+    rev = Vehicle.from_yaml(REPO / "config" / "vehicle.yaml").revolution_time
     with tempfile.TemporaryDirectory() as tmp:
         s = simulate(Path(tmp) / "bag", args.duration or rev, progress=False)
         size = sum(f.stat().st_size for f in (Path(tmp) / "bag").iterdir())

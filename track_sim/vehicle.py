@@ -245,6 +245,16 @@ class Vehicle:
         """Sprocket pitch (seat) radius (m): ideal track speed = omega x this."""
         return self.layout.seat_radius
 
+    @property
+    def revolution_time(self) -> float:
+        """Time (s, from the start of the drive) for a link to go once around the loop with the
+        configured drive profile: chain length over the track speed of the sprocket's polygon
+        (``teeth x tooth_pitch`` of chain per sprocket turn), plus half the ramp time (the cosine
+        ramp covers half the distance of the steady speed in its time). Creep (~1 %) not included."""
+        c = self.cfg
+        v = c.drive.sprocket_speed * c.sprocket.teeth * c.sprocket.tooth_pitch / (2.0 * np.pi)
+        return c.chain.links * c.chain.pitch / v + 0.5 * c.drive.ramp_time
+
     def drive_state(self) -> np.ndarray:
         """Initial drive state: the configured profile (cosine ramp to ``drive.sprocket_speed``)."""
         d = np.zeros(N_DRIVE)

@@ -57,8 +57,46 @@ def _cmd_check_config(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    """The README's main job. It grows with the project; today: validate the configuration."""
-    return _cmd_check_config(args)
+    """The README's main job: one full track revolution through the live suite (``track-twin up``:
+    simulation, stress estimation and recorder over DDS), then a summary read back from the bag and
+    the paper-reproduction report of the run."""
+    import os
+    import time
+    from datetime import datetime
+    from pathlib import Path
+
+    from track_sim import Vehicle
+    from track_sim.config import load_vehicle_config
+    from track_twin.launch import EXIT_OK, Launcher, describe_launcher_exit
+    from track_twin.params import load_suite_params, resolve_config_path
+    from track_twin.summary import RunSummary
+
+    suite, _ = load_suite_params(args.params)
+    vpath = resolve_config_path(suite.sim_node.vehicle_config)
+    load_vehicle_config(vpath)
+    duration = Vehicle.from_yaml(vpath).revolution_time
+    out = Path(args.out or Path("runs") / datetime.now().strftime("demo_%Y%m%d_%H%M%S"))
+    out.mkdir(parents=True, exist_ok=True)
+    bag = out / "bag"
+    # a private DDS domain unless the user chose one: the demo must not meet other ROS graphs
+    os.environ.setdefault("ROS_DOMAIN_ID", str(200 + os.getpid() % 30))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    print(f"track-twin demo: one track revolution ({duration:.2f} s simulated after settling) through "
+          f"track-twin up, recording to {bag}", flush=True)
+    t0 = time.monotonic()
+    code = Launcher(Path(args.params), duration, bag, quiet=not args.verbose).run()
+    wall = time.monotonic() - t0
+    if code != EXIT_OK:
+        print(f"track-twin demo: the live run failed: {describe_launcher_exit(code)}", file=sys.stderr)
+        return code
+    print(RunSummary.from_bag(bag, wall, suite.sim_node.publish_rate_hz).table())
+    try:
+        from track_twin.report import build_report
+    except ImportError:  # the report package is not there yet
+        return 0
+    build_report(bag, out / "report")
+    print(f"report: {out / 'report' / 'report.md'}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -69,8 +107,12 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument(f"--{kind}", default=None, help=f"{kind} YAML (e.g. config/{fname})")
     s.add_argument("--brief", action="store_true", help="only say valid / invalid")
     s.set_defaults(func=_cmd_check_config)
-    s = sub.add_parser("demo", help="the main job on the default config")
-    s.set_defaults(func=_cmd_demo, vehicle=str(default_config("vehicle.yaml")), suite=None, link=None, brief=False)
+    s = sub.add_parser("demo", help="the main job: one revolution live (simulate, estimate stresses, record), "
+                       "summary and report")
+    s.add_argument("--params", default=str(default_config("suite.yaml")), help="suite parameter YAML")
+    s.add_argument("--out", default=None, help="output folder (default runs/demo_<date>_<time>)")
+    s.add_argument("--verbose", action="store_true", help="echo the nodes' output")
+    s.set_defaults(func=_cmd_demo)
     from track_twin.bag.cli import add_bag_commands
     from track_twin.dashboard.cli import add_dashboard_command
     from track_twin.launch import add_up_command

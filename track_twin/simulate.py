@@ -16,34 +16,13 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from track_twin.params import load_suite_params, parse_link_list, resolve_config_path
+from track_twin.summary import RunSummary
 from track_twin.topics import TOPICS
-
-
-@dataclass
-class RunSummary:
-    bag: Path
-    samples: int
-    sim_time: float
-    wall_time: float
-    peak_von_mises: dict[int, float] = field(default_factory=dict)  # link -> Pa, over all monitored elements
-
-    def table(self) -> str:
-        lines = [f"bag: {self.bag}", f"{self.samples} samples, {self.sim_time:.3f} s simulated in "
-                 f"{self.wall_time:.1f} s wall (RTF {self.sim_time / max(self.wall_time, 1e-9):.2f})",
-                 "peak von Mises per monitored link (MPa):"]
-        items = sorted(self.peak_von_mises.items())
-        for i in range(0, len(items), 6):
-            lines.append("  " + "  ".join(f"{k:2d}: {v / 1e6:7.1f}" for k, v in items[i:i + 6]))
-        if items:
-            k, v = max(items, key=lambda kv: kv[1])
-            lines.append(f"highest: link {k}, {v / 1e6:.1f} MPa")
-        return "\n".join(lines)
 
 
 def _diag_array(stamp, node: str, level: int, message: str, values: dict):
