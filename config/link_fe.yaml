@@ -49,3 +49,24 @@ estimator:
   warmup_periods: {value: 3.0, unit: "-", source: "assumed: at least three periods of the lowest retained mode"}
   warmup_decay: {value: 0.01, unit: "-", source: "assumed: start transient down to 1 %"}
   max_gap: {value: 0.05, unit: s, source: "assumed: a longer outage (> ~35 periods of the first mode) restarts the filters"}
+
+# S-N curve of the fatigue estimate (track-twin fatigue / report), not used by the FE model.
+# EN 1993-1-9:2005 (Eurocode 3, Part 1-9: Fatigue), Table 8.1, detail category 160: rolled or
+# extruded plain steel without welds or holes, the highest category of the code. Its curve in
+# stress ranges: N = 2e6 (160 MPa / ds)^3 down to the constant-amplitude fatigue limit
+# ds_D = 0.737 x 160 = 117.9 MPa at N_D = 5e6, then N = 5e6 (ds_D / ds)^5 down to the cut-off
+# ds_L = 0.549 x ds_D = 64.8 MPa at N_L = 1e8; smaller ranges do no damage. A forged, quenched and
+# tempered boron-steel link (35MnB class) is outside the code's scope and stronger than this curve
+# (smooth-specimen fatigue limits of such steels are ~0.4-0.5 of their ~1000+ MPa tensile strength):
+# this is a documented, conservative structural-steel stand-in, not a measured curve of the link.
+fatigue:
+  curve: {value: "EN 1993-1-9 detail category 160", unit: "-", source: "literature: EN 1993-1-9:2005 Table 8.1, detail category 160 (rolled and extruded products, no welds); a conservative stand-in for the forged link"}
+  reference_range: {value: 1.6e8, unit: Pa, source: "literature: EN 1993-1-9:2005 7.1(3) and Table 8.1: detail category = Delta sigma_C = 160 MPa at N_C = 2e6"}
+  reference_cycles: {value: 2.0e6, unit: "-", source: "literature: EN 1993-1-9:2005 7.1(3), Fig. 7.1: N_C = 2e6"}
+  slope: {value: 3.0, unit: "-", source: "literature: EN 1993-1-9:2005 Fig. 7.1: m = 3 for N <= 5e6"}
+  knee_cycles: {value: 5.0e6, unit: "-", source: "literature: EN 1993-1-9:2005 Fig. 7.1: constant amplitude fatigue limit Delta sigma_D at N_D = 5e6"}
+  slope_2: {value: 5.0, unit: "-", source: "literature: EN 1993-1-9:2005 Fig. 7.1: m = 5 for 5e6 < N <= 1e8"}
+  cutoff_cycles: {value: 1.0e8, unit: "-", source: "literature: EN 1993-1-9:2005 Fig. 7.1: cut-off limit Delta sigma_L at N_L = 1e8"}
+  compression_factor: {value: 0.6, unit: "-", source: "literature: EN 1993-1-9:2005 7.2.1(2): non-welded details, the compressive part of a stress range may be reduced to 60 %"}
+  partial_factor: {value: 1.0, unit: "-", source: "literature: EN 1993-1-9:2005 Table 3.1: gamma_Mf = 1.0 for damage-tolerant design, low consequence of failure (a track link is inspected and replaced)"}
+  equivalent_stress: {value: signed_von_mises, unit: "-", source: "assumed: von Mises carrying the sign of the principal stress of largest magnitude, so that a tension-compression reversal counts as one large range (plain von Mises is never negative and would halve it); see track_twin/report/fatigue.py"}

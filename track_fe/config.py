@@ -68,6 +68,26 @@ LINK_FE_SCHEMA = {
         "max_gap": Param(float, "s", gt=0.0, le=10.0,
                          doc="a longer gap in the input restarts the filters instead of bridging it"),
     },
+    # the S-N curve and counting choices of the fatigue estimate (track_twin.report.fatigue);
+    # read by the report only, not by the FE model
+    "fatigue": {
+        "curve": Param(str, "-", doc="name of the S-N curve, printed with the results"),
+        "reference_range": Param(float, "Pa", gt=1e6, le=1e10,
+                                 doc="stress range Delta sigma_C at reference_cycles (detail category)"),
+        "reference_cycles": Param(float, "-", gt=1.0, le=1e12, doc="N_C of reference_range"),
+        "slope": Param(float, "-", gt=1.0, le=50.0, doc="m1: N = N_C (Delta sigma_C / Delta sigma)^m1 up to knee_cycles"),
+        "knee_cycles": Param(float, "-", gt=1.0, le=1e12,
+                             doc="N_D: constant-amplitude fatigue limit; slope_2 applies beyond it"),
+        "slope_2": Param(float, "-", gt=1.0, le=50.0, doc="m2 between knee_cycles and cutoff_cycles"),
+        "cutoff_cycles": Param(float, "-", gt=1.0, le=1e14,
+                               doc="N_L: ranges below the range at N_L do no damage"),
+        "compression_factor": Param(float, "-", ge=0.0, le=1.0,
+                                    doc="weight of the compressive part of a stress range (non-welded details)"),
+        "partial_factor": Param(float, "-", ge=1.0, le=3.0,
+                                doc="gamma_Mf: stress ranges are multiplied by it before entering the curve"),
+        "equivalent_stress": Param(str, "-", choices=("signed_von_mises", "von_mises", "sxx"),
+                                   doc="the stress history counted (see track_twin.report.fatigue)"),
+    },
 }
 
 
@@ -91,7 +111,13 @@ def _checks() -> tuple:
             return ("geometry.window_top", "window_top must lie above window_bottom")
         return None
 
-    return (monitor_names, boss_cells, window)
+    def sn_curve(c: Section):
+        f = c.fatigue
+        if not f.reference_cycles < f.knee_cycles < f.cutoff_cycles:
+            return ("fatigue.knee_cycles", "need reference_cycles < knee_cycles < cutoff_cycles")
+        return None
+
+    return (monitor_names, boss_cells, window, sn_curve)
 
 
 def load_link_fe_config(path: str | Path) -> tuple[Section, str]:
