@@ -1,0 +1,267 @@
+"""``track-twin report`` / ``track-twin fatigue`` on a real (short) bag from ``track-twin simulate``
+(issue 6, must-be-true 1, 2 and 4):
+
+* every figure is written and non-empty, and what the figure functions plotted equals the bag
+  decoded independently (rosbags' AnyReader with the bag's own schemas, not our reader);
+* the recomputed stresses reproduce the bag's /track/link_stress (the report's consistency check);
+* numbers are computed: another damping ratio changes the static-vs-dynamic table, another S-N
+  curve the fatigue table;
+* bad input (missing file, not an MCAP file, missing topics, truncated bag, a link that never
+  meets a roller) gives one line on stderr, exit 2, and leaves DIR untouched;
+* a failure during the build leaves DIR untouched and no partial folder behind.
+
+The bag covers 1 s after settling; links 16-28 are on the ground then, so the figures use link 22
+(link 13 is on the sprocket the whole second: the paper's t = 3.6 s needs a longer bag).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.highlevel import AnyReader
+
+from track_twin import cli
+from track_twin.bag import BagWriter, encode
+from track_twin.bag.samples import sample
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
+
+LINK = 22
+FIGURE_NUMBERS = ("2", "3", "4", "5", "6", "7", "9", "10", "11", "13", "15", "16", "17", "18", "19", "20", "21",
+                  "22", "F1")
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory) -> Path:
+    from track_twin.simulate import simulate
+
+    path = tmp_path_factory.mktemp("report") / "short"
+    simulate(path, 1.0, progress=False)
+    return path
+
+
+@pytest.fixture(scope="module")
+def built(bag, tmp_path_factory):
+    from track_twin.report.build import build_report
+
+    out = tmp_path_factory.mktemp("out") / "rep"
+    summary = build_report(bag, out, link_id=LINK, progress=False)
+    return out, summary
+
+
+def _independent(bag: Path, topic: str) -> list:
+    """(stamp s, message) of a topic, decoded by rosbags from the bag's embedded schemas."""
+    out = []
+    with AnyReader([bag]) as r:
+        conns = [c for c in r.connections if c.topic == topic]
+        for c, _, raw in r.messages(connections=conns):
+            m = r.deserialize(raw, c.msgtype)
+            out.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m))
+    return out
+
+
+def test_every_figure_written_and_shown(built):
+    out, summary = built
+    md = (out / "report.md").read_text()
+    numbers = [f.number for f in summary.figures]
+    assert sorted(numbers) == sorted(FIGURE_NUMBERS)
+    for f in summary.figures:
+        p = out / f.file
+        assert p.is_file() and p.stat().st_size > 15_000, f.file
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"]({f.file})" in md and f"*Fig. {f.number} (" in md
+        assert f.data and all(np.size(v) > 0 for v in f.data.values()), f.number
+    for section in ("Model", "Static vs dynamic", "Separate effects", "stated results", "Discussion", "Fatigue"):
+        assert section in md
+    assert not list(out.parent.glob(".rep.*"))                         # no partial / old folder left
+
+
+def test_plotted_data_are_the_bags(built, bag):
+    """Figs. 2, 4, 7, 10, 17 and 19 against an independent decode of the bag."""
+    _, summary = built
+    fig = {f.number: f for f in summary.figures}
+    bodies = _independent(bag, "/track/body_states")
+    t = np.array([s for s, _ in bodies])
+    row = list(bodies[0][1].body_id).index(LINK)
+    x = np.array([m.x[row] for _, m in bodies])
+    y = np.array([m.y[row] for _, m in bodies])
+    th = np.array([m.theta[row] for _, m in bodies])
+    np.testing.assert_array_equal(fig["2"].data["t"], t)
+    np.testing.assert_array_equal(fig["2"].data["dx"], x - x[0])
+    np.testing.assert_array_equal(fig["2"].data["dy"], y - y[0])
+    np.testing.assert_array_equal(fig["7"].data["omega"], np.array([m.omega[row] for _, m in bodies]))
+    # joint force on LINK from LINK - 1: JointForces holds (LINK - 1, LINK), the force on LINK - 1
+    joints = _independent(bag, "/track/joint_forces")
+    k = [i for i, (a, b) in enumerate(zip(joints[0][1].body_i, joints[0][1].body_j)) if (a, b) == (LINK - 1, LINK)][0]
+    fx = -np.array([m.fx[k] for _, m in joints])
+    fy = -np.array([m.fy[k] for _, m in joints])
+    np.testing.assert_allclose(fig["4"].data["fx"], np.cos(th) * fx + np.sin(th) * fy, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fig["4"].data["fy"], -np.sin(th) * fx + np.cos(th) * fy, rtol=0, atol=1e-9)
+    contacts = _independent(bag, "/track/contacts")
+    roller = np.array([m.normal_force[(m.link_id == LINK) & (m.partner_id >= 5) & (m.partner_id <= 12)].sum()
+                       for _, m in contacts])
+    np.testing.assert_allclose(fig["10"].data["roller"], roller, rtol=1e-12, atol=0)
+    assert roller.max() > 1e3
+    stress = _independent(bag, "/track/link_stress")
+    e = list(zip(stress[0][1].link_id, stress[0][1].element_id)).index((LINK, 779))
+    for num, comps in (("17", ("sxx", "syy", "szz")), ("19", ("s1", "s3"))):
+        for c in comps:
+            np.testing.assert_array_equal(fig[num].data[c], np.array([getattr(m, c)[e] for _, m in stress]))
+
+
+def test_recomputed_stresses_reproduce_the_bag(built):
+    _, summary = built
+    cons = summary.timings["consistency"]
+    assert cons["entries"] == 126 and cons["samples"] == summary.context.data.n
+    assert cons["rel"] < 1e-9 and cons["rel_vm"] < 1e-9
+    assert "They agree" in (built[0] / "report.md").read_text()
+
+
+def _table_rows(md: str, first_cell: str) -> list[str]:
+    return [ln for ln in md.splitlines() if ln.startswith(f"| {first_cell}")]
+
+
+def _config_copy(repo: Path, dest: Path, edit) -> Path:
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy(repo / "config" / "vehicle.yaml", dest / "vehicle.yaml")
+    data = yaml.safe_load((repo / "config" / "link_fe.yaml").read_text())
+    edit(data)
+    (dest / "link_fe.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
+    return dest / "link_fe.yaml"
+
+
+def test_retained_modes_change_the_static_dynamic_table(built, bag, repo, tmp_path):
+    """Must-be-true 2: 12 retained modes instead of 20 change the truncation columns of the
+    static-vs-dynamic table (fewer modes recover less of the static stress) and nothing that does
+    not depend on them (the exact static analysis). The consistency check still holds only up to
+    the tiny dynamic part the dropped modes carried; the report says which configs were used."""
+    from track_twin.report.build import build_report
+
+    def edit(d):
+        d["modal"]["n_modes"]["value"] = 12
+
+    link = _config_copy(repo, tmp_path / "cfg", edit)
+    out = tmp_path / "rep"
+    build_report(bag, out, link=link, vehicle=tmp_path / "cfg" / "vehicle.yaml", link_id=LINK, progress=False)
+    md0, md1 = (built[0] / "report.md").read_text(), (out / "report.md").read_text()
+    row0, row1 = _table_rows(md0, "779 (rail_top_mid)"), _table_rows(md1, "779 (rail_top_mid)")
+    assert len(row0) == len(row1) == 1 and row0 != row1
+    c0 = [float(c) for c in row0[0].split("|")[2:-1]]
+    c1 = [float(c) for c in row1[0].split("|")[2:-1]]
+    assert c1[0] == c0[0]                               # exact static analysis: all modes, unchanged
+    assert c1[4] < c0[4]                                # static through 12 modes recovers less than through 20
+    assert "static, 12 modes only" in md1 and "static, 20 modes only" in md0
+    assert str(link) in md1 and "| retained elastic modes | 6 shown | 12 |" in md1
+
+
+def test_sn_curve_changes_the_fatigue_table(bag, repo, tmp_path, capsys):
+    """Must-be-true 2: a lower detail category (40 MPa) makes ranges damaging that the default
+    (160 MPa) leaves below its cut-off; the printed table changes and follows the curve."""
+    assert cli.main(["fatigue", str(bag)]) == 0
+    base = capsys.readouterr().out
+
+    def edit(d):
+        d["fatigue"]["reference_range"]["value"] = 4.0e7
+
+    link = _config_copy(repo, tmp_path / "cfg", edit)
+    vehicle = tmp_path / "cfg" / "vehicle.yaml"
+    assert cli.main(["fatigue", str(bag), "--link", str(link), "--vehicle", str(vehicle)]) == 0
+    low = capsys.readouterr().out
+    assert "ds_C 160.0 MPa" in base and "ds_C 40.0 MPa" in low
+    assert "EXTRAPOLATED" in base                                   # 1 s is a fraction of a revolution
+    rows0 = [ln.split() for ln in base.splitlines() if re.match(r"^\d\d\s", ln)]
+    rows1 = [ln.split() for ln in low.splitlines() if re.match(r"^\d\d\s", ln)]
+    assert len(rows0) == len(rows1) == 42
+    d0 = np.array([float(r[5]) for r in rows0])
+    d1 = np.array([float(r[5]) for r in rows1])
+    assert np.all(d1 >= d0) and np.any(d1 > 0) and not np.array_equal(d0, d1)
+
+
+def _bad_cases(bag: Path, tmp: Path) -> dict[str, tuple[Path, str]]:
+    """name -> (bag path, text the one-line error must contain)."""
+    trunc = tmp / "trunc"
+    trunc.mkdir()
+    src = next(bag.glob("*.mcap"))
+    data = src.read_bytes()
+    (trunc / "trunc_0.mcap").write_bytes(data[: len(data) // 2])
+    text = tmp / "notmcap"
+    text.mkdir()
+    (text / "x_0.mcap").write_text("this is not an MCAP file\n")
+    clock = tmp / "clockonly"
+    with BagWriter(clock) as w:
+        w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+        for step in range(10):
+            w.write("/clock", encode(sample("/clock", step)), 1_700_000_000_000_000_000 + step * 1_000_000)
+    return {"missing file": (tmp / "no-such-bag", "no-such-bag"),
+            "not an mcap": (text, "x_0.mcap"),
+            "missing topics": (clock, "not in the bag: /track/body_states"),
+            "truncated": (trunc, "file ends inside a record")}
+
+
+def test_bad_input_one_line_exit_2_dir_untouched(bag, tmp_path, capsys):
+    out = tmp_path / "keep"
+    out.mkdir()
+    (out / "marker.txt").write_text("previous report")
+    for name, (path, needle) in _bad_cases(bag, tmp_path).items():
+        for argv in (["report", str(path), "--out", str(out), "--quiet"], ["fatigue", str(path)]):
+            code = cli.main(argv)
+            err = capsys.readouterr().err
+            assert code == 2, (name, argv[0], err)
+            lines = err.strip().splitlines()
+            assert len(lines) == 1 and needle in lines[0], (name, err)
+            assert "Traceback" not in err
+            assert sorted(p.name for p in out.iterdir()) == ["marker.txt"], name
+            assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".keep.")] == [], name
+    # a good bag, but link 13 never meets a roller in its first second: named, exit 2
+    assert cli.main(["report", str(bag), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "link 13 never touches a roller" in err
+    assert sorted(p.name for p in out.iterdir()) == ["marker.txt"]
+
+
+def test_bad_input_from_the_real_entry_point(tmp_path):
+    """The installed command line: exit code 2, one line, no traceback."""
+    out = tmp_path / "rep"
+    r = subprocess.run([sys.executable, "-m", "track_twin.cli", "report", str(tmp_path / "nothing"), "--out",
+                        str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "nothing" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_failure_mid_build_leaves_dir_untouched(bag, tmp_path, monkeypatch):
+    from track_twin.report import build, figures_mesh
+
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "marker.txt").write_text("previous")
+
+    def boom(ctx):
+        (ctx.out / "half.png").write_bytes(b"x")
+        raise RuntimeError("disk full (simulated)")
+
+    monkeypatch.setattr(build, "MESH_FIGURES", (figures_mesh.fig13_modes, boom))
+    with pytest.raises(RuntimeError, match="simulated"):
+        build.build_report(bag, out, link_id=LINK, progress=False)
+    assert sorted(p.name for p in out.iterdir()) == ["marker.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+def test_existing_dir_replaced_when_complete(built, bag, tmp_path, capsys):
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "marker.txt").write_text("previous")
+    assert cli.main(["report", str(bag), "--out", str(out), "--link-id", str(LINK), "--quiet"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(f"report: {out / 'report.md'}") and len(line.splitlines()) == 1
+    names = {p.name for p in out.iterdir()}
+    assert "marker.txt" not in names and "report.md" in names
+    assert names == {p.name for p in built[0].iterdir()}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]

@@ -1,0 +1,152 @@
+"""Build a report folder from a bag: read, recompute, draw, write; all or nothing.
+
+The folder is built in a temporary sibling (``.DIR.partial-*``) and renamed to DIR at the end;
+an existing DIR is replaced only then (moved aside, the new one renamed in, the old one
+removed). Any error leaves DIR as it was and removes the partial folder. Inputs (bag, configs)
+are checked before anything is created.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from track_twin.report.analysis import ROLLERS, consistency, load_configs, recompute
+from track_twin.report.claims import evaluate
+from track_twin.report.context import Context
+from track_twin.report.cycle import regions, revolution_window, segments
+from track_twin.report.data import ReportInputError, read_bag
+from track_twin.report.figures import TIME_FIGURES
+from track_twin.report.figures_mesh import MESH_FIGURES
+from track_twin.report.life import fatigue_of_bag
+from track_twin.report.markdown import render
+
+__all__ = ["build_report", "ReportSummary", "prepare"]
+
+
+@dataclass
+class ReportSummary:
+    out: Path
+    figures: list
+    claims: list
+    timings: dict
+    context: Context
+
+    def line(self) -> str:
+        held = sum(1 for c in self.claims if c.holds)
+        return (f"report: {self.out / 'report.md'} ({len(self.figures)} figures, {self.context.data.n} samples, "
+                f"{held}/{len(self.claims)} paper checks hold, built in {sum(self.timings['stages'].values()):.1f} s)")
+
+
+def _bar(total: int, desc: str, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="sample", file=sys.stderr, leave=False,
+                disable=None if enabled != "always" else False)
+
+
+def prepare(bag, vehicle=None, link=None, link_id: int = 13, element: str | None = None, progress=True,
+            out: Path | None = None) -> Context:
+    """Read and recompute everything a report needs (no files written). Raises BagError /
+    ConfigError with one-line messages on bad input."""
+    st: dict[str, float] = {}
+    t0 = time.perf_counter()
+    data = read_bag(bag)
+    st["read bag"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    cfg = load_configs(vehicle, link)
+    st["configs and link model"] = time.perf_counter() - t0
+    n_links = int(cfg.veh.cfg.chain.links)
+    if not 13 <= link_id < 13 + n_links:
+        raise ReportInputError(f"--link-id {link_id}: not a track link (13..{12 + n_links})")
+    names = cfg.link.monitored_names
+    name = element or names[0]
+    if name not in names:
+        raise ReportInputError(f"--element {name}: not a monitored element of {cfg.link_path} ({', '.join(names)})")
+    el = cfg.link.monitored_elements[names.index(name)]
+    roll = data.contact_sum(link_id, ROLLERS)
+    if not np.any(roll > 0):
+        raise ReportInputError(f"{data.path}: link {link_id} never touches a roller in this bag "
+                               "(the static analysis needs its largest roller force)")
+    i_star = int(np.argmax(roll))
+    t0 = time.perf_counter()
+    bar = _bar(data.n, "report: stresses", progress)
+    rec = recompute(data, cfg, link_id, i_star, progress=(lambda i: bar.update(1)) if bar is not None else None)
+    if bar is not None:
+        bar.close()
+    rec.instant.roller_force = float(roll[i_star])
+    st["recompute stresses"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    reg = regions(data, cfg.veh)
+    ctx = Context(data=data, cfg=cfg, rec=rec, regions=reg, segments=segments(data.t, reg[:, link_id - 13]),
+                  revolution=revolution_window(data, cfg.veh), link=link_id, element=el, element_name=name,
+                  out=out or Path("."))
+    ctx.fatigue = fatigue_of_bag(data, cfg.veh, cfg.link_cfg.fatigue, dict(zip(cfg.link.monitored_elements, names)))
+    st["regions and fatigue"] = time.perf_counter() - t0
+    ctx.timings = st  # type: ignore[attr-defined]
+    return ctx
+
+
+def _swap_in(tmp: Path, out: Path) -> None:
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        old.rmdir()
+        os.rename(out, old)
+        try:
+            os.rename(tmp, out)
+        except BaseException:
+            os.rename(old, out)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.rename(tmp, out)
+
+
+def build_report(bag, out, vehicle=None, link=None, link_id: int = 13, element: str | None = None,
+                 progress=True) -> ReportSummary:
+    """Write ``out/report.md`` and its figures from ``bag`` (see module doc)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ReportInputError(f"{out}: exists and is not a directory")
+    ctx = prepare(bag, vehicle, link, link_id, element, progress)
+    st = ctx.timings  # type: ignore[attr-defined]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)                  # mkdtemp makes it 0700
+        ctx.out = tmp
+        t0 = time.perf_counter()
+        funcs = (*TIME_FIGURES, *MESH_FIGURES)
+        bar = _bar(len(funcs), "report: figures", progress)
+        figures = []
+        for f in funcs:
+            r = f(ctx)
+            figures.extend(r if isinstance(r, list) else [r])
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        st["figures"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        claims = evaluate(ctx)
+        timings = {"stages": st, "consistency": consistency(ctx.data, ctx.rec)}
+        text = render(ctx, figures, claims, timings)
+        st["tables and report.md"] = time.perf_counter() - t0
+        (tmp / "report.md").write_text(text, encoding="utf-8")
+        _swap_in(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    ctx.out = out
+    return ReportSummary(out, figures, claims, timings, ctx)

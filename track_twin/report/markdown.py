@@ -1,0 +1,305 @@
+"""``report.md``: the figures and the tables, every number formatted from computed arrays."""
+
+from __future__ import annotations
+
+import math
+import platform
+
+import numpy as np
+
+from track_fe import LOAD_GROUPS
+from track_fe.stress import von_mises
+from track_twin.report.claims import SIGNIFICANT, group_peaks, static_vs_dynamic
+from track_twin.report.cycle import REGIONS
+from track_twin.report.figures_mesh import PAPER_FREQUENCIES_HZ
+from track_twin.report.life import fatigue_summary, fatigue_table
+
+__all__ = ["render", "table"]
+
+MPA = 1e-6
+PAPER_COUNTS = {"bodies": 54, "links": 42, "dof": 54, "coordinates": 162, "elements": 1030, "nodes": 2046,
+                "mass": 18.7}
+
+
+def table(head, rows) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _fig(f) -> str:
+    what = "beyond the paper" if f.number.startswith("F") else f"analogue of the paper's Fig. {f.number}"
+    return f"![Fig. {f.number}: {f.title}]({f.file})\n\n*Fig. {f.number} ({what}): {f.caption}*\n"
+
+
+def counts_table(ctx) -> str:
+    veh, link = ctx.cfg.veh, ctx.cfg.link
+    rows = [
+        ("bodies", PAPER_COUNTS["bodies"],
+         f"{len(veh.body_ids)} (bag: {ctx.data.body_ids.size} in /track/body_states)"),
+        ("track links", PAPER_COUNTS["links"], len(veh.link_ids)),
+        ("degrees of freedom", PAPER_COUNTS["dof"], veh.dof),
+        ("coordinates q_r", PAPER_COUNTS["coordinates"], veh.n_coordinates),
+        ("constraint equations", "-", veh.n_constraints),
+        ("FE elements", PAPER_COUNTS["elements"], f"{link.n_elements} (20-node serendipity bricks)"),
+        ("FE nodes", PAPER_COUNTS["nodes"], f"{link.n_vertices} corner nodes; {link.n_nodes} with the mid-edge nodes"),
+        ("link mass (kg)", PAPER_COUNTS["mass"], f"{link.mass:.3f}"),
+        ("retained elastic modes", "6 shown", link.n_modes),
+        ("joint-force rows in the bag", "-", ctx.data.joint_pairs.shape[0]),
+    ]
+    return table(("quantity", "paper", "ours"), rows)
+
+
+def frequency_table(ctx) -> str:
+    f = ctx.cfg.link.frequencies_hz
+    rows = [(k + 1, f"{p:.2f}", f"{f[k]:.1f}", f"{f[k] / p:.3f}") for k, p in enumerate(PAPER_FREQUENCIES_HZ)]
+    return table(("mode", "paper (Hz)", "ours, free-free (Hz)", "ours / paper"), rows)
+
+
+def static_table(ctx) -> str:
+    inst, rec = ctx.rec.instant, ctx.rec
+    rows = []
+    vd, vs = von_mises(inst.dynamic), von_mises(inst.static)
+    vdm, vsm = von_mises(inst.dynamic_md), von_mises(inst.static_md)
+    for k, (el, name) in enumerate(zip(rec.elements, rec.names)):
+        rows.append((f"{el} ({name})", f"{vs[k] * MPA:.3f}", f"{vd[k] * MPA:.3f}", f"{vs[k] / vd[k]:.4f}",
+                     f"{100 * (1 - vs[k] / vd[k]):+.4f}", f"{vsm[k] * MPA:.3f}", f"{vdm[k] * MPA:.3f}",
+                     f"{100 * vsm[k] / vs[k]:.1f}", f"{100 * vdm[k] / vd[k]:.1f}"))
+    n = ctx.cfg.link.n_modes
+    return table(("element", "static (MPa)", "dynamic (MPa)", "static / dynamic", "static under dynamic (%)",
+                  f"static, {n} modes only (MPa)", f"dynamic, {n}-mode displ. sum (MPa)",
+                  "static: modes / exact (%)", "dynamic: displ. sum / mode acc. (%)"), rows)
+
+
+def group_table(ctx) -> str:
+    gp = group_peaks(ctx)
+    rec, li = ctx.rec, ctx.rec.link_index(ctx.link)
+    keep = ~rec.warmup
+    rows = []
+    for g in (*LOAD_GROUPS, "total"):
+        v = gp[g]
+        i = int(np.argmax(np.where(keep, rec.vm[g][:, li, ctx.mon], -np.inf)))
+        rows.append((g, *[f"{x * MPA:.3f}" for x in v[0]], f"{v[1].max() * MPA:.3f}",
+                     f"{ctx.t[i]:.3f} ({REGIONS[ctx.link_regions()[i]]})"))
+    head = ("force group", *[f"link {ctx.link}, {n} (MPa)" for n in rec.names],
+            f"any of the {rec.links.size} monitored links (MPa)",
+            f"t of the peak at {ctx.element_name}, link {ctx.link} (s, region)")
+    return table(head, rows)
+
+
+def cycle_table(ctx) -> str:
+    rows = [(REGIONS[r], f"{a:.3f}", f"{b:.3f}", f"{b - a:.3f}") for r, a, b in ctx.segments]
+    return table(("region", "from t (s)", "to t (s)", "duration (s)"), rows)
+
+
+def stress_stats_table(ctx) -> str:
+    from track_twin.report.claims import ctx_stress
+
+    s = ctx_stress(ctx)
+    reg = ctx.link_regions()
+    rows = []
+    for k in ("sxx", "syy", "szz", "sxy", "syz", "szx", "s1", "s3", "tau_max", "von_mises"):
+        x = s[k]
+        i, j = int(np.nanargmax(x)), int(np.nanargmin(x))
+        rows.append((k, f"{x[i] * MPA:+.2f}", f"{ctx.t[i]:.3f} ({REGIONS[reg[i]]})", f"{x[j] * MPA:+.2f}",
+                     f"{ctx.t[j]:.3f} ({REGIONS[reg[j]]})", f"{np.sqrt(np.nanmean(x ** 2)) * MPA:.2f}"))
+    return table(("component", "max (MPa)", "at t (s, region)", "min (MPa)", "at t (s, region)", "RMS (MPa)"), rows)
+
+
+def _discussion(ctx, claims) -> str:
+    """Short discussion; every statement is chosen by, and quotes, a computed number."""
+    sd = static_vs_dynamic(ctx)
+    gp = group_peaks(ctx)
+    g = {k: float(v[0][ctx.mon]) for k, v in gp.items()}
+    f = ctx.cfg.link.frequencies_hz
+    holds = [c for c in claims if c.holds]
+    fails = [c for c in claims if c.holds is False]
+    zeta = ctx.rec.zeta
+    rise = _rise_time(ctx.t, ctx.data.contact_sum(ctx.link, range(5, 13)))
+    period = 1.0 / f[0]
+    el = ctx.element_name
+    significant = sd["under"] > SIGNIFICANT
+    unchecked = sum(1 for c in claims if c.holds is None)
+    L = [f"Of the {len(claims)} checks above, {len(holds)} hold and {len(fails)} do not"
+         + (f" ({unchecked} could not be checked)." if unchecked else "."), ""]
+    head = ("**Static vs dynamic.** The paper's central finding "
+            + ("reproduces" if significant else "does not reproduce") + " here: ")
+    L.append(
+        head + f"at the instant of the largest roller force the static analysis gives {sd['static'] * MPA:.3f} MPa at "
+        f"{el} against {sd['dynamic'] * MPA:.3f} MPa dynamic (static {100 * sd['under']:+.4f} % under dynamic; the "
+        f"threshold for 'significant' is {100 * SIGNIFICANT:.0f} %); over the whole run the two differ by at most "
+        f"{100 * sd['run_max_rel_diff']:.3f} % of the peak at that point, and across every monitored point of every "
+        f"monitored link the peak dynamic stress is {sd['peak_ratio_min']:.4f}-{sd['peak_ratio_max']:.4f} x the peak "
+        "static one. "
+        + (f"Why so close: the link's lowest elastic mode is {f[0]:.0f} Hz (period {period * 1e3:.2f} ms) while the "
+           f"roller force on link {ctx.link} rises from 10 % to 90 % of its peak in {rise * 1e3:.0f} ms "
+           f"({rise / period:.0f} periods of that mode): the loads are quasi-static for the link, and with "
+           f"{100 * zeta:.1f} % modal damping the retained modes follow them with a tiny dynamic correction. "
+           if not significant and np.isfinite(rise) else "")
+        + "The link's rigid-body inertia is in the static analysis too, through inertia relief (the applied loads "
+        "are balanced by the inertia of the free link, as they must be), so dropping the 'inertia terms' removes "
+        f"only the centrifugal load (peak {g['centrifugal'] * MPA:.2g} MPa alone at {el}) and the elastic dynamics. "
+        f"The bag holds the state every {ctx.data.sample_dt * 1e3:.1f} ms: load content above "
+        f"{0.5 / ctx.data.sample_dt:.0f} Hz, where the first mode would start to amplify, is not in it "
+        "(the live path's sampling, issue 5).")
+    L.append("")
+    direction = "lower" if sd["dynamic_md"] < sd["static"] else "higher"
+    L.append(
+        f"**Modal truncation.** The plain {ctx.cfg.link.n_modes}-mode displacement sum recovers "
+        f"{100 * sd['md_fraction_static']:.1f} % of the exact static stress at {el} "
+        f"({sd['static_md'] * MPA:.2f} vs {sd['static'] * MPA:.2f} MPa): the roller load is local and much of its "
+        "static response lies in modes above the retained ones. A 'dynamic' stress from such a truncated sum set "
+        f"against a full static solve would come out {100 * abs(1 - sd['dynamic_md'] / sd['static']):.1f} % "
+        f"{direction} than static here"
+        + (", the direction of the paper's gap: truncation alone could produce it."
+           if direction == "higher" else
+           ": a gap of that size, but in the opposite direction to the paper's (its static stresses are the lower "
+           "ones), so truncation does not explain its finding at this point.")
+        + " The paper does not say how its stresses were recovered from its modes, nor how its Fig. 14 supports "
+        "enter the static solve; both can shift either result by this much.")
+    L.append("")
+    order = sorted(("roller", "ground", "joint", "sprocket", "centrifugal"), key=lambda k: g[k], reverse=True)
+    small = [k for k in ("sprocket", "centrifugal") if g[k] < 0.1 * g[order[0]]]
+    L.append(
+        f"**Force groups.** At {el} the groups alone peak in the order "
+        + ", ".join(f"{k} {g[k] * MPA:.2f}" for k in order) + " MPa. "
+        + ("The roller contact dominates, as in the paper. " if order[0] == "roller" else
+           f"The largest is {order[0]}, not the roller contact as in the paper. ")
+        + ("The ground contact is among the two largest, as in the paper. " if "ground" in order[:2] else
+           f"The ground contact is not among the dominant groups here (number {order.index('ground') + 1} of 5): "
+           "it acts on the grouser tips, far from this point, and in the split by groups each group's loads are "
+           "balanced by the link's inertia, not by the roller and pin forces that really balance them; nearer the "
+           "grousers it weighs more (" + ", ".join(
+               f"{n} {gp['ground'][0][k] * MPA:.2f} MPa" for k, n in enumerate(ctx.rec.names) if k != ctx.mon)
+           + "). ")
+        + (f"{' and '.join(small).capitalize()} {'are' if len(small) > 1 else 'is'} below 10 % of the largest "
+           "group, as the paper finds. " if small else "")
+        + "The rigid-acceleration inertia and gravity groups are zero by construction in the free-free "
+        "(inertia-relief) formulation (largest values "
+        f"{g['inertia'] * MPA:.1g} and {g['gravity'] * MPA:.1g} MPa, round-off): a free body under uniform "
+        "acceleration is not stressed; their effect is the relief inside every other group, so the paper's Fig. 22 "
+        "'inertia' curve has no separate counterpart here.")
+    L.append("")
+    r = f[:6] / np.array(PAPER_FREQUENCIES_HZ)
+    L.append(
+        f"**Frequencies.** Ours are {f[0]:.0f}-{f[5]:.0f} Hz ({r.min():.2f}-{r.max():.2f} x the paper's 600-1727 "
+        "Hz), free-free: the link in the chain has no support, and only free-free modes let every load (joint "
+        "forces included) do work on them. The paper held its link as in its Fig. 14; the FE work package "
+        "measured that clamping both pins gives 794, 799, 972, 973, 1395, 1398 Hz on this mesh, the paper's "
+        "close-pair signature (issue 4 notes; not recomputed here). Our link geometry is a reconstruction from "
+        "the paper's overall dimensions and mass, so frequencies and stresses carry that uncertainty.")
+    return "\n".join(L)
+
+
+def _rise_time(t, f) -> float:
+    i = int(np.argmax(f))
+    pk = f[i]
+    if pk <= 0:
+        return float("nan")
+    j = i
+    while j > 0 and f[j] > 0.9 * pk:
+        j -= 1
+    k = j
+    while k > 0 and f[k] > 0.1 * pk:
+        k -= 1
+    return float(t[j] - t[k])
+
+
+def render(ctx, figures, claims, timings) -> str:
+    d, cfg, rec, inst = ctx.data, ctx.cfg, ctx.rec, ctx.rec.instant
+    by = {f.number: f for f in figures}
+    cons = timings["consistency"]
+    rev = ctx.revolution
+    fat = ctx.fatigue
+    L = []
+    add = L.append
+    add(f"# Track-link dynamic stress report: `{d.path.name}`\n")
+    add("Reproduction of the seed paper (54-body tracked vehicle, FE track link, static vs dynamic stresses) from a "
+        "recorded bag, plus a fatigue estimate. Every number below is computed from the bag and the configs named "
+        "here.\n")
+    add(table(("input", "value"), [
+        ("bag", f"`{d.path}`"),
+        ("samples", f"{d.n} ({d.t[0]:.3f}-{d.t[-1]:.3f} s sim time, every {d.sample_dt * 1e3:.3f} ms)"),
+        ("topics", ", ".join(f"{k} ({v})" for k, v in sorted(d.topics.items()))),
+        ("unpaired / dropped", ", ".join(f"{k}: {v}" for k, v in d.dropped.items())),
+        ("vehicle config", f"`{cfg.vehicle_path}` sha256 `{cfg.vehicle_sha256}`"),
+        ("link config", f"`{cfg.link_path}` sha256 `{cfg.link_sha256}`"),
+        ("report link / element", f"link {ctx.link}, element {ctx.element} ({ctx.element_name}; the paper's element "
+                                  "361: rail top where the rollers run, mid-span)"),
+        ("modal damping ratio", f"{rec.zeta:g}"),
+        ("built on", f"{platform.node()} ({platform.python_version()})"),
+    ]))
+    add("\n## Consistency with the bag\n")
+    add(f"The stresses recomputed here from the bag's state topics (same estimator, the configs above) match the "
+        f"bag's /track/link_stress on {cons['entries']} (link, element) entries x {cons['samples']} samples to "
+        f"{cons['max_abs']:.3g} Pa ({cons['rel']:.2e} of the largest component), von Mises to "
+        f"{cons['max_abs_vm']:.3g} Pa ({cons['rel_vm']:.2e}). "
+        + ("**They agree: the configs are the ones the bag was made with.**" if cons["rel"] < 1e-6 else
+           "**They do NOT agree: the bag was made with other configs (or another estimator) than the ones named "
+           "above; the tables below use the recomputed values, Figs. 17-20 and the fatigue table the bag's.**")
+        + "\n")
+    add("## Model\n")
+    add(counts_table(ctx) + "\n")
+    add(frequency_table(ctx) + "\n")
+    add(_fig(by["13"]))
+    add(f"## Link {ctx.link} through the loop\n")
+    add(cycle_table(ctx) + "\n")
+    add(f"Track revolution: the sprocket turns {rev.angle:.4f} rad relative to the chassis per revolution "
+        f"(42 links, 2 tooth pitches each, 21 teeth); the bag covers {rev.covered:.3f} revolutions; "
+        + (f"the last full one is {rev.t_start:.3f}-{rev.t_end:.3f} s = {rev.duration:.3f} s "
+           if rev.complete else f"extrapolated revolution time {rev.duration:.3f} s ")
+        + f"({rev.steady_duration:.3f} s at the final sprocket speed).\n")
+    for k in ("2", "3", "4", "5", "6", "7", "9", "10", "11"):
+        add(_fig(by[k]))
+    add("## Static vs dynamic stress (paper Figs. 15-16)\n")
+    add(f"Instant of the static analysis: t = {inst.t:.3f} s, the largest roller normal force on link {ctx.link} "
+        f"({inst.roller_force / 1e3:.2f} kN; the paper's t = 3.6 s). 'Static' is the paper's static analysis "
+        "(contact and joint forces of that instant, inertia neglected, inertia-relief statics, exact: all modes); "
+        "'dynamic' the estimator's output (mode acceleration: exact statics of all loads plus the dynamic "
+        f"correction of the {cfg.link.n_modes} retained modes). The two right-hand column pairs recover both "
+        "through the retained modes only (the plain mode-displacement sum): the modal-truncation effect.\n")
+    add(static_table(ctx) + "\n")
+    add(_fig(by["15"]))
+    add(_fig(by["16"]))
+    add(f"## Stress histories at element {ctx.element} (paper Figs. 17-20)\n")
+    add(stress_stats_table(ctx) + "\n")
+    for k in ("17", "18", "19", "20"):
+        add(_fig(by[k]))
+    add("## Separate effects of the force groups (paper Figs. 21-22)\n")
+    add("Peak von Mises of each group alone over the run (warm-up left out). Von Mises is not additive: the groups' "
+        "components sum to the total exactly, their von Mises values do not.\n")
+    add(group_table(ctx) + "\n")
+    add(_fig(by["21"]))
+    add(_fig(by["22"]))
+    add("## The paper's stated results, checked\n")
+    add(table(("paper", "ours (computed)", "criterion", "holds"),
+              [(c.paper, c.ours, c.criterion, {True: "yes", False: "**no**", None: "-"}[c.holds]) for c in claims])
+        + "\n")
+    add("## Discussion\n")
+    add(_discussion(ctx, claims) + "\n")
+    add("## Fatigue (beyond the paper)\n")
+    add("Rainflow counting (ASTM E1049, package `rainflow`) of a signed von Mises history at each monitored element "
+        "of each monitored link from the bag's /track/link_stress, Miner's rule with the S-N curve of the link "
+        "config's `fatigue` section. Signed von Mises = von Mises with the sign of the principal stress of largest "
+        "magnitude: the points see multiaxial stress (contact pressure and rail bending), so one component misses "
+        "part of it, and plain von Mises is never negative, which would halve a tension-compression reversal.\n")
+    add("```\n" + fatigue_summary(fat) + "\n```\n")
+    fs = fat.curve
+    src = cfg.link_cfg.fatigue
+    add(table(("S-N parameter", "value", "source"), [(k, f"{getattr(src, k)}", src.source_of(k)) for k in src]) + "\n")
+    w = fat.worst()
+    per = fat.per_link()
+    n_dmg = sum(1 for v in per.values() if v > 0)
+    add(f"Result: {n_dmg} of {len(per)} links accumulate damage on this curve. Largest effective range "
+        f"{max(r.max_range for r in fat.rows) * MPA:.1f} MPa against the cut-off {fs.cutoff_range * MPA:.1f} MPa. "
+        f"Most damaged: link {w.link}, {w.name}: {w.damage:.3g} per revolution, life "
+        + ("unbounded by this curve (all ranges below the cut-off)" if math.isinf(w.life_hours)
+           else f"{w.life_hours:.3g} h") + f"; without the cut-off (m2 continued) {w.damage_no_cutoff:.3g} per "
+        f"revolution, {w.life_hours_no_cutoff:.3g} h. This is one revolution on a flat road at one speed: "
+        "digging, slopes, stones and turning load the links far more, so these lives are an upper bound for this "
+        "duty only.\n")
+    add(fatigue_table(fat, markdown=True, per_link=True) + "\n")
+    add(_fig(by["F1"]))
+    add("## Build\n")
+    add(table(("stage", "wall time (s)"), [(k, f"{v:.2f}") for k, v in timings["stages"].items()]) + "\n")
+    return "\n".join(L)
