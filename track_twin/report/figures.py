@@ -53,24 +53,28 @@ def fig03_track_shape(ctx: Context) -> Figure:
     li = [d.body_index(k) for k in links]
     radii = {SPROCKET: c.sprocket.pitch_diameter / 2, IDLER: c.idler.radius, 12: c.upper_roller.radius}
     radii.update({k: c.lower_rollers.radius for k in range(5, 12)})
-    fig, ax = new_figure(len(idx), 1, height=1.9, width=9.0, sharex=True)
+    fig, ax = new_figure(1, 1, height=4.6, width=10.0)
+    a = ax[0, 0]
     xs, ys = [], []
-    for a, i in zip(ax[:, 0], idx):
+    gap = 1.0                                            # m between the frames drawn one above the other
+    for k, i in enumerate(idx):
+        off = (len(idx) - 1 - k) * gap
         x, y = d.bodies["x"][i, li], d.bodies["y"][i, li]
         xs.append(x)
         ys.append(y)
-        a.plot(np.append(x, x[0]), np.append(y, y[0]), "-o", ms=2, lw=0.8, color="0.3")
-        a.plot(x[ctx.link - 13], y[ctx.link - 13], "o", color="tab:red", ms=6, label=f"link {ctx.link}")
+        a.plot(np.append(x, x[0]), np.append(y, y[0]) + off, "-o", ms=1.5, lw=0.8, color="0.3")
+        a.plot(x[ctx.link - 13], y[ctx.link - 13] + off, "o", color="tab:red", ms=5,
+               label=f"link {ctx.link}" if k == 0 else None)
         for body, r in radii.items():
             bi = d.body_index(body)
-            a.add_patch(Circle((d.bodies["x"][i, bi], d.bodies["y"][i, bi]), r, fill=False, color="tab:blue",
-                               lw=0.8))
-        a.axhline(0.0, color="tab:brown", lw=1)
-        a.set_aspect("equal")
-        a.set_ylabel("y (m)")
-        a.text(0.01, 0.85, f"t = {ctx.t[i]:.2f} s", transform=a.transAxes, fontsize=8)
-    ax[0, 0].legend(loc="upper right", fontsize=7)
-    ax[-1, 0].set_xlabel("x (m), ground frame")
+            a.add_patch(Circle((d.bodies["x"][i, bi], d.bodies["y"][i, bi] + off), r, fill=False, color="tab:blue",
+                               lw=0.7))
+        a.axhline(off, color="tab:brown", lw=0.8)
+        a.text(float(np.min(x)) - 0.1, off + 0.35, f"t = {ctx.t[i]:.2f} s", fontsize=8, ha="right")
+    a.set_aspect("equal")
+    a.set_ylabel("y (m); frames offset by 1 m, ground line under each")
+    a.set_xlabel("x (m), ground frame")
+    a.legend(loc="upper right", fontsize=7)
     fig.suptitle("Fig. 3 analogue: track shape (link centres of mass, wheels) at five instants")
     name = save(fig, ctx, "fig03_track_shape.png")
     return Figure("3", name, "Track shape", "Centres of mass of the 42 links joined in chain order, wheels as "
