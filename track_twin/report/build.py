@@ -92,7 +92,7 @@ def prepare(bag, vehicle=None, link=None, link_id: int = 13, element: str | None
                   out=out or Path("."))
     ctx.fatigue = fatigue_of_bag(data, cfg.veh, cfg.link_cfg.fatigue, dict(zip(cfg.link.monitored_elements, names)))
     st["regions and fatigue"] = time.perf_counter() - t0
-    ctx.timings = st  # type: ignore[attr-defined]
+    ctx.timings = st
     return ctx
 
 
@@ -118,7 +118,7 @@ def build_report(bag, out, vehicle=None, link=None, link_id: int = 13, element: 
     if out.exists() and not out.is_dir():
         raise ReportInputError(f"{out}: exists and is not a directory")
     ctx = prepare(bag, vehicle, link, link_id, element, progress)
-    st = ctx.timings  # type: ignore[attr-defined]
+    st = ctx.timings
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:

@@ -42,6 +42,7 @@ class Context:
     element_name: str
     out: Path
     fatigue: object = None      # report.life.FatigueResult
+    timings: dict = field(default_factory=dict)   # stage -> wall s
 
     @property
     def t(self) -> np.ndarray:
