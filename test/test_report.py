@@ -116,6 +116,27 @@ def test_plotted_data_are_the_bags(built, bag):
             np.testing.assert_array_equal(fig[num].data[c], np.array([getattr(m, c)[e] for _, m in stress]))
 
 
+def test_unmonitored_link_falls_back_to_recomputed(built, monkeypatch):
+    """A link missing from the bag's /track/link_stress is drawn from the recomputed stresses,
+    which for this bag equal the bag's."""
+    from track_twin.report import figures
+    from track_twin.report.data import ReportInputError
+
+    _, summary = built
+    ctx = summary.context
+    bag_cols, src = figures._stress(ctx)
+    assert "the bag" in src
+
+    def missing(link, element):
+        raise ReportInputError(f"no entry for link {link}, element {element}")
+
+    monkeypatch.setattr(ctx.data, "stress_at", missing)
+    ours, src2 = figures._stress(ctx)
+    assert "recomputed" in src2
+    for k in ("sxx", "syy", "szx", "von_mises", "s1", "s3", "tau_max"):
+        np.testing.assert_allclose(ours[k], bag_cols[k], rtol=0, atol=1e-6)
+
+
 def test_recomputed_stresses_reproduce_the_bag(built):
     _, summary = built
     cons = summary.timings["consistency"]

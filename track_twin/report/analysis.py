@@ -95,7 +95,7 @@ class Recomputed:
     elements: tuple[int, ...]
     names: tuple[str, ...]
     vm: dict[str, np.ndarray]
-    total: np.ndarray                       # (n, n_links, n_mon, 6) Pa
+    link_total: np.ndarray                  # (n, n_mon, 6) Pa, total stresses of the report link
     link_static: np.ndarray                 # (n, n_mon, 6) Pa, static analysis of the report link
     link_md: np.ndarray                     # (n, n_mon, 6) Pa, mode-displacement sum, report link
     warmup: np.ndarray                      # (n,) bool
@@ -128,7 +128,19 @@ def recompute(data, cfg: Configs, link: int, instant: int, progress: Callable[[i
     gidx = [LOAD_GROUPS.index(g) for g in STATIC_GROUPS]
     names = (*LOAD_GROUPS, "total", "static", "dynamic_md", "static_md")
     vm = {k: np.empty((n, L, n_mon)) for k in names}
-    total = np.empty((n, L, n_mon, 6))
+    link_total = np.empty((n, n_mon, 6))
+    comps = ("sxx", "syy", "szz", "sxy", "syz", "szx")
+    # the bag's (link, element) entries that we recompute, for the running consistency check
+    rows, pos_l, pos_m = [], [], []
+    for k, (lk, el) in enumerate(zip(data.stress_link, data.stress_element)):
+        hit = np.flatnonzero(links == lk)
+        if hit.size and int(el) in model.monitored_elements:
+            rows.append(k)
+            pos_l.append(int(hit[0]))
+            pos_m.append(model.monitored_elements.index(int(el)))
+    rows_a = np.array(rows, dtype=np.int64)
+    bag6 = np.stack([data.stress[c] for c in comps], axis=-1) if rows and data.stress else None
+    cons = {"entries": len(rows), "samples": 0, "max_abs": 0.0, "max_bag": 0.0, "max_abs_vm": 0.0, "max_bag_vm": 0.0}
     link_static = np.empty((n, n_mon, 6))
     link_md = np.empty((n, n_mon, 6))
     warm = np.zeros(n, dtype=bool)
@@ -139,9 +151,17 @@ def recompute(data, cfg: Configs, link: int, instant: int, progress: Callable[[i
         for g in LOAD_GROUPS:
             vm[g][i] = out[g]["von_mises"].reshape(L, n_mon)
         tot = out["total"]
-        s6 = np.stack([tot[k] for k in ("sxx", "syy", "szz", "sxy", "syz", "szx")], axis=-1).reshape(L, n_mon, 6)
-        total[i] = s6
+        s6 = np.stack([tot[k] for k in comps], axis=-1).reshape(L, n_mon, 6)
+        link_total[i] = s6[li]
         vm["total"][i] = tot["von_mises"].reshape(L, n_mon)
+        if bag6 is not None and data.stress_present[i]:
+            b6 = bag6[i, rows_a]
+            cons["samples"] += 1
+            cons["max_abs"] = max(cons["max_abs"], float(np.max(np.abs(b6 - s6[pos_l, pos_m]))))
+            cons["max_bag"] = max(cons["max_bag"], float(np.max(np.abs(b6))))
+            bvm = data.stress["von_mises"][i, rows_a]
+            cons["max_abs_vm"] = max(cons["max_abs_vm"], float(np.max(np.abs(bvm - vm["total"][i][pos_l, pos_m]))))
+            cons["max_bag_vm"] = max(cons["max_bag_vm"], float(np.max(bvm)))
         warm[i] = bool(tot["warmup"])
         st = est.static(b, c, j, step)
         s_st = np.stack([st[k] for k in ("sxx", "syy", "szz", "sxy", "syz", "szx")], axis=-1).reshape(L, n_mon, 6)
@@ -165,35 +185,24 @@ def recompute(data, cfg: Configs, link: int, instant: int, progress: Callable[[i
             progress(i)
     assert inst is not None
     return Recomputed(links=links, elements=tuple(model.monitored_elements), names=tuple(model.monitored_names),
-                      vm=vm, total=total, link_static=link_static, link_md=link_md, warmup=warm, instant=inst,
+                      vm=vm, link_total=link_total, link_static=link_static, link_md=link_md, warmup=warm, instant=inst,
                       zeta=est.zeta, wall_time=time.perf_counter() - t0,
-                      extra={"restarts": est.restarts, "lost_samples": est.lost_samples})
+                      extra={"restarts": est.restarts, "lost_samples": est.lost_samples, "consistency": cons})
 
 
 def consistency(data, rec: Recomputed) -> dict[str, float]:
-    """Recomputed total stresses vs the bag's /track/link_stress on the common entries: the
-    largest absolute difference of the six components and of von Mises (Pa), and relative to the
-    bag's largest |component| and von Mises."""
-    comps = ("sxx", "syy", "szz", "sxy", "syz", "szx")
-    rows, cols = [], []
-    for k, (lk, el) in enumerate(zip(data.stress_link, data.stress_element)):
-        hit = np.flatnonzero(rec.links == lk)
-        if hit.size and el in rec.elements:
-            rows.append(k)
-            cols.append((int(hit[0]), rec.elements.index(int(el))))
-    ok = data.stress_present
-    if not rows or not ok.any():
-        return {"entries": 0, "samples": 0, "max_abs": float("nan"), "rel": float("nan"),
-                "max_abs_vm": float("nan"), "rel_vm": float("nan")}
-    bag = np.stack([data.stress[c][:, rows] for c in comps], axis=-1)[ok]          # (n_ok, E, 6)
-    ours = np.stack([rec.total[:, a, b] for a, b in cols], axis=1)[ok]
-    bag_vm = data.stress["von_mises"][:, rows][ok]
-    ours_vm = np.stack([rec.vm["total"][:, a, b] for a, b in cols], axis=1)[ok]
-    d = float(np.max(np.abs(bag - ours)))
-    dv = float(np.max(np.abs(bag_vm - ours_vm)))
-    return {"entries": len(rows), "samples": int(ok.sum()), "max_abs": d,
-            "rel": d / max(float(np.max(np.abs(bag))), 1e-30), "max_abs_vm": dv,
-            "rel_vm": dv / max(float(np.max(bag_vm)), 1e-30)}
+    """Recomputed total stresses vs the bag's /track/link_stress on the common (link, element)
+    entries and the samples that have them (accumulated during :func:`recompute`): the largest
+    absolute difference of the six components and of von Mises (Pa), and relative to the bag's
+    largest |component| and von Mises."""
+    c = rec.extra["consistency"]
+    if not c["entries"] or not c["samples"]:
+        nan = float("nan")
+        return {"entries": c["entries"], "samples": c["samples"], "max_abs": nan, "rel": nan, "max_abs_vm": nan,
+                "rel_vm": nan}
+    return {"entries": c["entries"], "samples": c["samples"], "max_abs": c["max_abs"],
+            "rel": c["max_abs"] / max(c["max_bag"], 1e-30), "max_abs_vm": c["max_abs_vm"],
+            "rel_vm": c["max_abs_vm"] / max(c["max_bag_vm"], 1e-30)}
 
 
 def six(cols: dict) -> np.ndarray:

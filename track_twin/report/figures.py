@@ -166,13 +166,15 @@ def fig11_ground(ctx: Context) -> Figure:
 
 def _stress(ctx: Context) -> tuple[dict, str]:
     """The report link's monitored-element stress history: the bag's if it has it, else recomputed."""
+    from track_twin.report.data import ReportInputError
+
     d = ctx.data
     try:
         return d.stress_at(ctx.link, ctx.element), "/track/link_stress (the bag)"
-    except Exception:
+    except ReportInputError:
         from track_twin.report.analysis import stress_measures
 
-        s6 = ctx.rec.total[:, ctx.rec.link_index(ctx.link), ctx.mon]
+        s6 = ctx.rec.link_total[:, ctx.mon]
         cols = dict(zip(("sxx", "syy", "szz", "sxy", "syz", "szx"), s6.T))
         cols.update(stress_measures(s6))
         return cols, "recomputed from the bag's state topics (link not monitored in the bag)"

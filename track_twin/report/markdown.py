@@ -259,6 +259,11 @@ def render(ctx, figures, claims, timings) -> str:
         f"correction of the {cfg.link.n_modes} retained modes). The two right-hand column pairs recover both "
         "through the retained modes only (the plain mode-displacement sum): the modal-truncation effect.\n")
     add(static_table(ctx) + "\n")
+    fs = von_mises(inst.field_static)
+    add(f"The whole-link fields of Figs. 15-16 are element averages; they smooth the contact hot spot: the largest "
+        f"element-average static von Mises of link {ctx.link} at that instant is {fs.max() * MPA:.2f} MPa (element "
+        f"{int(np.argmax(fs))}), while the monitored point of element {ctx.element}, 1 mm under the running surface, "
+        f"reads {von_mises(inst.static)[ctx.mon] * MPA:.2f} MPa (issue 4: point values are the mesh-stable ones).\n")
     add(_fig(by["15"]))
     add(_fig(by["16"]))
     add(f"## Stress histories at element {ctx.element} (paper Figs. 17-20)\n")
