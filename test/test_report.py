@@ -137,6 +137,24 @@ def test_unmonitored_link_falls_back_to_recomputed(built, monkeypatch):
         np.testing.assert_allclose(ours[k], bag_cols[k], rtol=0, atol=1e-6)
 
 
+def test_static_analysis_at_the_instant_is_an_independent_one(built):
+    """The static-vs-dynamic table's instant: the largest roller force on the link, and its
+    static stresses equal a fresh estimator's static analysis of that sample alone."""
+    from track_fe import StressEstimator
+
+    _, summary = built
+    ctx = summary.context
+    inst, data = ctx.rec.instant, ctx.data
+    roller = data.contact_sum(LINK, range(5, 13))
+    assert inst.index == int(np.argmax(roller)) and inst.roller_force == roller.max()
+    est = StressEstimator(ctx.cfg.link, links=[LINK], dt=data.sample_dt, gravity=9.81, step_dt=4e-4)
+    b, c, j, step = data.sample(inst.index)
+    st = est.static(b, c, j, step)
+    ours = np.stack([st[k] for k in ("sxx", "syy", "szz", "sxy", "syz", "szx")], axis=-1)
+    np.testing.assert_allclose(inst.static, ours, rtol=1e-12, atol=1e-3)
+    np.testing.assert_allclose(ctx.rec.link_static[inst.index], ours, rtol=1e-12, atol=1e-3)
+
+
 def test_recomputed_stresses_reproduce_the_bag(built):
     _, summary = built
     cons = summary.timings["consistency"]

@@ -140,14 +140,15 @@ def recompute(data, cfg: Configs, link: int, instant: int, progress: Callable[[i
             pos_m.append(model.monitored_elements.index(int(el)))
     rows_a = np.array(rows, dtype=np.int64)
     bag6 = np.stack([data.stress[c] for c in comps], axis=-1) if rows and data.stress else None
-    cons = {"entries": len(rows), "samples": 0, "max_abs": 0.0, "max_bag": 0.0, "max_abs_vm": 0.0, "max_bag_vm": 0.0}
+    zero = {"samples": 0, "max_abs": 0.0, "max_bag": 0.0, "max_abs_vm": 0.0, "max_bag_vm": 0.0}
+    cons = {"all": dict(zero), "after_warmup": dict(zero)}          # every sample; after our warm-up window
     link_static = np.empty((n, n_mon, 6))
     link_md = np.empty((n, n_mon, 6))
     warm = np.zeros(n, dtype=bool)
     inst = None
     for i in range(n):
-        b, c, j, step = data.sample(i)
-        out = est.update(b, c, j, step, by_group=True)
+        bodies, contacts, joints, step = data.sample(i)
+        out = est.update(bodies, contacts, joints, step, by_group=True)
         for g in LOAD_GROUPS:
             vm[g][i] = out[g]["von_mises"].reshape(L, n_mon)
         tot = out["total"]
@@ -156,14 +157,17 @@ def recompute(data, cfg: Configs, link: int, instant: int, progress: Callable[[i
         vm["total"][i] = tot["von_mises"].reshape(L, n_mon)
         if bag6 is not None and data.stress_present[i]:
             b6 = bag6[i, rows_a]
-            cons["samples"] += 1
-            cons["max_abs"] = max(cons["max_abs"], float(np.max(np.abs(b6 - s6[pos_l, pos_m]))))
-            cons["max_bag"] = max(cons["max_bag"], float(np.max(np.abs(b6))))
             bvm = data.stress["von_mises"][i, rows_a]
-            cons["max_abs_vm"] = max(cons["max_abs_vm"], float(np.max(np.abs(bvm - vm["total"][i][pos_l, pos_m]))))
-            cons["max_bag_vm"] = max(cons["max_bag_vm"], float(np.max(bvm)))
+            d6 = float(np.max(np.abs(b6 - s6[pos_l, pos_m])))
+            dvm = float(np.max(np.abs(bvm - vm["total"][i][pos_l, pos_m])))
+            for acc in (cons["all"], *(() if tot["warmup"] else (cons["after_warmup"],))):
+                acc["samples"] += 1
+                acc["max_abs"] = max(acc["max_abs"], d6)
+                acc["max_bag"] = max(acc["max_bag"], float(np.max(np.abs(b6))))
+                acc["max_abs_vm"] = max(acc["max_abs_vm"], dvm)
+                acc["max_bag_vm"] = max(acc["max_bag_vm"], float(np.max(bvm)))
         warm[i] = bool(tot["warmup"])
-        st = est.static(b, c, j, step)
+        st = est.static(bodies, contacts, joints, step)
         s_st = np.stack([st[k] for k in ("sxx", "syy", "szz", "sxy", "syz", "szx")], axis=-1).reshape(L, n_mon, 6)
         vm["static"][i] = st["von_mises"].reshape(L, n_mon)
         link_static[i] = s_st[li]
@@ -187,20 +191,22 @@ def recompute(data, cfg: Configs, link: int, instant: int, progress: Callable[[i
     return Recomputed(links=links, elements=tuple(model.monitored_elements), names=tuple(model.monitored_names),
                       vm=vm, link_total=link_total, link_static=link_static, link_md=link_md, warmup=warm, instant=inst,
                       zeta=est.zeta, wall_time=time.perf_counter() - t0,
-                      extra={"restarts": est.restarts, "lost_samples": est.lost_samples, "consistency": cons})
+                      extra={"restarts": est.restarts, "lost_samples": est.lost_samples, "consistency": cons,
+                             "entries": len(rows)})
 
 
-def consistency(data, rec: Recomputed) -> dict[str, float]:
+def consistency(data, rec: Recomputed, after_warmup: bool = False) -> dict[str, float]:
     """Recomputed total stresses vs the bag's /track/link_stress on the common (link, element)
     entries and the samples that have them (accumulated during :func:`recompute`): the largest
     absolute difference of the six components and of von Mises (Pa), and relative to the bag's
-    largest |component| and von Mises."""
-    c = rec.extra["consistency"]
-    if not c["entries"] or not c["samples"]:
+    largest |component| and von Mises. ``after_warmup``: only the samples after our estimator's
+    warm-up window (a live stress node that started before the recording has another start)."""
+    c = rec.extra["consistency"]["after_warmup" if after_warmup else "all"]
+    n = rec.extra["entries"]
+    if not n or not c["samples"]:
         nan = float("nan")
-        return {"entries": c["entries"], "samples": c["samples"], "max_abs": nan, "rel": nan, "max_abs_vm": nan,
-                "rel_vm": nan}
-    return {"entries": c["entries"], "samples": c["samples"], "max_abs": c["max_abs"],
+        return {"entries": n, "samples": c["samples"], "max_abs": nan, "rel": nan, "max_abs_vm": nan, "rel_vm": nan}
+    return {"entries": n, "samples": c["samples"], "max_abs": c["max_abs"],
             "rel": c["max_abs"] / max(c["max_bag"], 1e-30), "max_abs_vm": c["max_abs_vm"],
             "rel_vm": c["max_abs_vm"] / max(c["max_bag_vm"], 1e-30)}
 

@@ -140,7 +140,8 @@ def build_report(bag, out, vehicle=None, link=None, link_id: int = 13, element: 
         st["figures"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         claims = evaluate(ctx)
-        timings = {"stages": st, "consistency": consistency(ctx.data, ctx.rec)}
+        timings = {"stages": st, "consistency": consistency(ctx.data, ctx.rec),
+                   "consistency_after_warmup": consistency(ctx.data, ctx.rec, after_warmup=True)}
         text = render(ctx, figures, claims, timings)
         st["tables and report.md"] = time.perf_counter() - t0
         (tmp / "report.md").write_text(text, encoding="utf-8")

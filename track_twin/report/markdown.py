@@ -230,14 +230,21 @@ def render(ctx, figures, claims, timings) -> str:
         ("built on", f"{platform.node()} ({platform.python_version()})"),
     ]))
     add("\n## Consistency with the bag\n")
+    cw = timings["consistency_after_warmup"]
+    if cons["rel"] < 1e-6:
+        verdict = "**They agree: the configs are the ones the bag was made with.**"
+    elif cw["rel"] < 1e-6:
+        verdict = (f"**They agree after the estimator's warm-up window** ({cw['max_abs']:.3g} Pa over "
+                   f"{cw['samples']} samples): the stress estimator that wrote the bag started from another state "
+                   "(e.g. a live stress node running before the recording began).")
+    else:
+        verdict = ("**They do NOT agree: the bag was made with other configs (or another estimator) than the ones "
+                   f"named above** (after the warm-up window still {cw['max_abs']:.3g} Pa, {cw['rel']:.2e}); the "
+                   "tables below use the recomputed values, Figs. 17-20 and the fatigue table the bag's.")
     add(f"The stresses recomputed here from the bag's state topics (same estimator, the configs above) match the "
         f"bag's /track/link_stress on {cons['entries']} (link, element) entries x {cons['samples']} samples to "
         f"{cons['max_abs']:.3g} Pa ({cons['rel']:.2e} of the largest component), von Mises to "
-        f"{cons['max_abs_vm']:.3g} Pa ({cons['rel_vm']:.2e}). "
-        + ("**They agree: the configs are the ones the bag was made with.**" if cons["rel"] < 1e-6 else
-           "**They do NOT agree: the bag was made with other configs (or another estimator) than the ones named "
-           "above; the tables below use the recomputed values, Figs. 17-20 and the fatigue table the bag's.**")
-        + "\n")
+        f"{cons['max_abs_vm']:.3g} Pa ({cons['rel_vm']:.2e}). " + verdict + "\n")
     add("## Model\n")
     add(counts_table(ctx) + "\n")
     add(frequency_table(ctx) + "\n")
