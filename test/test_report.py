@@ -218,8 +218,8 @@ def test_sn_curve_changes_the_fatigue_table(bag, repo, tmp_path, capsys):
     rows0 = [ln.split() for ln in base.splitlines() if re.match(r"^\d\d\s", ln)]
     rows1 = [ln.split() for ln in low.splitlines() if re.match(r"^\d\d\s", ln)]
     assert len(rows0) == len(rows1) == 42
-    d0 = np.array([float(r[5]) for r in rows0])
-    d1 = np.array([float(r[5]) for r in rows1])
+    d0 = np.array([float(r[6]) for r in rows0])                  # damage/rev column
+    d1 = np.array([float(r[6]) for r in rows1])
     assert np.all(d1 >= d0) and np.any(d1 > 0) and not np.array_equal(d0, d1)
 
 

@@ -107,10 +107,11 @@ def fatigue_table(res: FatigueResult, markdown: bool = False, per_link: bool = F
                     best[r.link].damage, best[r.link].damage_no_cutoff, best[r.link].max_range):
                 best[r.link] = r
         rows = [best[k] for k in sorted(best)]
-    head = ("link", "element", "location", "cycles/rev", "max range (MPa)", "damage/rev", "life (h)",
+    head = ("link", "element", "location", "cycles/rev", "sign changes", "max range (MPa)", "damage/rev", "life (h)",
             "damage/rev, no cut-off", "life (h), no cut-off")
-    body = [(str(r.link), str(r.element), r.name, f"{r.cycles:.0f}", f"{r.max_range / 1e6:.1f}", f"{r.damage:.3g}",
-             _life(r.life_hours), f"{r.damage_no_cutoff:.3g}", _life(r.life_hours_no_cutoff)) for r in rows]
+    body = [(str(r.link), str(r.element), r.name, f"{r.cycles:.0f}", str(r.sign_flips), f"{r.max_range / 1e6:.1f}",
+             f"{r.damage:.3g}", _life(r.life_hours), f"{r.damage_no_cutoff:.3g}", _life(r.life_hours_no_cutoff))
+            for r in rows]
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         lines += ["| " + " | ".join(b) + " |" for b in body]

@@ -180,6 +180,13 @@ def _discussion(ctx, claims) -> str:
         "acceleration is not stressed; their effect is the relief inside every other group, so the paper's Fig. 22 "
         "'inertia' curve has no separate counterpart here.")
     L.append("")
+    kin = [c for c in claims if c.paper.startswith(("The vertical joint force", "The link's angular",
+                                                    "The joint-force stress"))]
+    if kin:
+        L.append("**Kinematics and joint forces.** " + " ".join(
+            f"{c.paper.split(' (Fig.')[0]}: {'yes' if c.holds else 'no'} ({c.ours.rstrip('.')})." for c in kin
+            if c.holds is not None))
+        L.append("")
     r = f[:6] / np.array(PAPER_FREQUENCIES_HZ)
     L.append(
         f"**Frequencies.** Ours are {f[0]:.0f}-{f[5]:.0f} Hz ({r.min():.2f}-{r.max():.2f} x the paper's 600-1727 "
@@ -310,6 +317,8 @@ def render(ctx, figures, claims, timings) -> str:
         f"revolution, {w.life_hours_no_cutoff:.3g} h. This is one revolution on a flat road at one speed: "
         "digging, slopes, stones and turning load the links far more, so these lives are an upper bound for this "
         "duty only.\n")
+    add("One row per link, its most damaged monitored element ('sign changes': how often the counted signed "
+        "history changes sign in the window; `track-twin fatigue BAG --all-elements` lists every element):\n")
     add(fatigue_table(fat, markdown=True, per_link=True) + "\n")
     add(_fig(by["F1"]))
     add("## Build\n")
