@@ -45,13 +45,13 @@ class ReportSummary:
                 f"{held}/{len(self.claims)} paper checks hold, built in {sum(self.timings['stages'].values()):.1f} s)")
 
 
-def _bar(total: int, desc: str, enabled: bool):
+def _bar(total: int, desc: str, enabled: bool, unit: str = "sample"):
+    """A tqdm bar on stderr (shown on a terminal only), or None."""
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit="sample", file=sys.stderr, leave=False,
-                disable=None if enabled != "always" else False)
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, disable=None)
 
 
 def prepare(bag, vehicle=None, link=None, link_id: int = 13, element: str | None = None, progress=True,
@@ -128,7 +128,7 @@ def build_report(bag, out, vehicle=None, link=None, link_id: int = 13, element: 
         ctx.out = tmp
         t0 = time.perf_counter()
         funcs = (*TIME_FIGURES, *MESH_FIGURES)
-        bar = _bar(len(funcs), "report: figures", progress)
+        bar = _bar(len(funcs), "report: figures", progress, unit="figure")
         figures = []
         for f in funcs:
             r = f(ctx)
