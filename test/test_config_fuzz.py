@@ -23,17 +23,11 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def _kinds():
+    from track_fe.config import LINK_FE_SCHEMA
     from track_sim.config import VEHICLE_SCHEMA
     from track_twin.params import SUITE_SCHEMA
 
-    out = {"vehicle": VEHICLE_SCHEMA, "suite": SUITE_SCHEMA}
-    try:
-        from track_fe.config import LINK_SCHEMA
-
-        out["link"] = LINK_SCHEMA
-    except ImportError:  # the FE package is not there yet
-        pass
-    return out
+    return {"vehicle": VEHICLE_SCHEMA, "suite": SUITE_SCHEMA, "link": LINK_FE_SCHEMA}
 
 
 KINDS = _kinds()
@@ -172,3 +166,11 @@ def test_fuzzed_cli_prints_one_line_exit_2(defaults, tmp_path, capsys):
         r = subprocess.run([sys.executable, "-m", "track_twin.cli", "check-config", f"--{kind}", str(bad)],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_every_config_kind_is_fuzzed_and_checkable():
+    """Guards this file itself: each of the project's config files is in the fuzz table, and the
+    CLI's loader of each accepts the default file (a silently skipped kind cannot fail)."""
+    assert set(KINDS) == set(cli.CONFIG_KINDS) == {"vehicle", "suite", "link"}
+    for kind in KINDS:
+        assert cli.main(["check-config", f"--{kind}", str(REPO / "config" / DEFAULT_FILES[kind]), "--brief"]) == 0

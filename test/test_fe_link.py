@@ -115,3 +115,18 @@ def test_cache_round_trip(config_dir, link, tmp_path, monkeypatch):
     assert np.array_equal(again.frequencies_hz, link.frequencies_hz)
     assert np.array_equal(again.tables.rail, link.tables.rail)
     assert again.monitored_elements == link.monitored_elements
+
+
+def test_cache_key_ignores_sections_outside_the_model(config_dir, link, tmp_path):
+    """Editing the S-N curve or the estimator settings reuses the cached model (they are read live
+    from the config, not from the cached arrays), and the edit is seen."""
+    text = (config_dir / "link_fe.yaml").read_text()
+    (tmp_path / "vehicle.yaml").write_text((config_dir / "vehicle.yaml").read_text())
+    p = tmp_path / "link_fe.yaml"
+    for old, new in (("reference_range: {value: 1.6e8", "reference_range: {value: 1.7e8"),
+                     ("max_gap: {value: 0.05", "max_gap: {value: 0.06")):
+        assert old in text
+        p.write_text(text.replace(old, new))
+        edited = LinkModel.from_yaml(p)
+        assert edited.meta["cache_hit"], old
+    assert edited.config.estimator.max_gap == 0.06

@@ -90,9 +90,14 @@ def test_roundtrip_between_processes(ros_node, msg_type):
 
         msg = msg_type()
         sent = fill(msg, n=54, seed=len(name))
-        pub.publish(msg)
+        # Our reader has matched the echo's writer, but the echo's writer may not have matched our
+        # reader yet (discovery is not symmetric): publish again each second until the echo arrives.
+        next_send = 0.0
         while not got:
             assert time.monotonic() < deadline, "echoed message not received"
+            if time.monotonic() >= next_send:
+                pub.publish(msg)
+                next_send = time.monotonic() + 1.0
             rclpy.spin_once(ros_node, timeout_sec=0.05)
 
         back = got[0]

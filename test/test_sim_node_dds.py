@@ -99,7 +99,14 @@ def test_command_pause_resume_reset(node, config_dir):
             while time.monotonic() < end:
                 rclpy.spin_once(node, timeout_sec=0.05)
 
-        spin_wall(0.5)  # samples published before the pause took effect are still arriving
+        # samples published before the pause took effect may still be arriving: wait for 0.5 s of quiet
+        quiet_since, n_seen = time.monotonic(), len(watch.msgs)
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() - quiet_since < 0.5:
+            assert time.monotonic() < deadline, "the stream did not stop after ~/pause"
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if len(watch.msgs) != n_seen:
+                quiet_since, n_seen = time.monotonic(), len(watch.msgs)
         n_paused, t_paused = len(watch.msgs), watch.t()
         spin_wall(1.0)  # 3 s of sim time at this pace: nothing new may come
         assert len(watch.msgs) == n_paused and watch.t() == t_paused

@@ -103,9 +103,15 @@ def _cache_dir() -> Path:
     return Path.home() / ".cache" / "track_fe"
 
 
+_NOT_CACHED = ("estimator", "fatigue")
+"""link_fe.yaml sections that do not enter the cached arrays (read live from the config), so
+editing them does not rebuild the model."""
+
+
 def _key(fe_cfg, chain) -> str:
     h = hashlib.sha256()
-    h.update(json.dumps({"fe": fe_cfg.to_plain(), "chain": chain.to_plain()}, sort_keys=True, default=str).encode())
+    fe = {k: v for k, v in fe_cfg.to_plain().items() if k not in _NOT_CACHED}
+    h.update(json.dumps({"fe": fe, "chain": chain.to_plain()}, sort_keys=True, default=str).encode())
     here = Path(__file__).resolve().parent
     for name in _SOURCES:
         h.update((here / name).read_bytes())

@@ -30,7 +30,7 @@ def _print_section(path, cfg, digest) -> None:
 CONFIG_KINDS = {
     "vehicle": ("vehicle.yaml", "track_sim.config", "load_vehicle_config"),
     "suite": ("suite.yaml", "track_twin.params", "load_suite_params"),
-    "link": ("link_fe.yaml", "track_fe.config", "load_link_config"),
+    "link": ("link_fe.yaml", "track_fe.config", "load_link_fe_config"),
 }
 
 
@@ -90,11 +90,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         print(f"track-twin demo: the live run failed: {describe_launcher_exit(code)}", file=sys.stderr)
         return code
     print(RunSummary.from_bag(bag, wall, suite.sim_node.publish_rate_hz).table())
-    try:
-        from track_twin.report import build_report
-    except ImportError:  # the report package is not there yet
-        return 0
-    build_report(bag, out / "report")
+    from track_twin.report.build import build_report
+
+    print("building the paper-reproduction report from the bag ...", flush=True)
+    build_report(bag, out / "report", vehicle=vpath)
     print(f"report: {out / 'report' / 'report.md'}")
     return 0
 
