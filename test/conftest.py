@@ -29,3 +29,17 @@ def repo() -> Path:
 @pytest.fixture(scope="session")
 def config_dir() -> Path:
     return CONFIG
+
+
+@pytest.fixture(scope="session")
+def batch_bag(tmp_path_factory) -> Path:
+    """A 2 s bag of the default configuration written by ``track-twin simulate`` (no DDS): real
+    messages of every suite topic, shared by the tests that replay or inspect one."""
+    import subprocess
+    import sys
+
+    bag = tmp_path_factory.mktemp("batch") / "bag"
+    r = subprocess.run([sys.executable, "-m", "track_twin.cli", "simulate", "--duration", "2.0", "--out", str(bag),
+                        "--quiet"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return bag

@@ -22,6 +22,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -212,3 +213,28 @@ def test_page_not_running_then_live_then_stopped_and_recovered(browser, dashboar
 
     severe = [e for e in d.get_log("browser") if e["level"] == "SEVERE"]
     assert not severe, severe  # no script errors, no CSP violations, no failed loads
+
+
+def test_page_during_a_replay_of_a_recorded_bag(browser, dashboard, batch_bag, tmp_path):
+    """Issue 7.1 as stated: the page during a short replay (``track-replay`` of a bag written by
+    the simulation) draws the track and its plot updates; a screenshot is saved."""
+    d = browser
+    d.get(dashboard.url)
+    wait_for(d, lambda s: s["status"] == "not_running", what="'not running' banner")
+    replay = Child([sys.executable, "-m", "track_twin.replay", str(batch_bag), "--rate", "1.0",
+                    "--wait-for-subscribers", "1"])
+    try:
+        s = wait_for(d, lambda s: s["status"] == "live" and s["track"]["draws"] > 3 and s["plot"]["points"] > 10,
+                     timeout=60, what="live track and plot during the replay")
+        assert s["track"]["links"] == 42 and coloured_pixels(d, "track") > 2000
+        a = state(d)
+        time.sleep(0.5)
+        b = state(d)
+        assert b["track"]["draws"] > a["track"]["draws"] and b["plot"]["lastT"] > a["plot"]["lastT"]
+        assert (b["plot"]["lastVm"], b["plot"]["points"]) != (a["plot"]["lastVm"], a["plot"]["points"])
+        assert b["plot"]["entry"][0] == 13 and b["plot"]["lastVm"] > 0  # link 13's monitored element, real stress
+        shot = tmp_path / "dashboard_replay.png"
+        d.save_screenshot(str(shot))
+        assert shot.stat().st_size > 20_000
+    finally:
+        replay.stop()

@@ -54,15 +54,6 @@ def live_bag(tmp_path_factory):
     return bag, r.stdout, time.monotonic() - t0
 
 
-@pytest.fixture(scope="module")
-def batch_bag(tmp_path_factory):
-    bag = tmp_path_factory.mktemp("batch") / "bag"
-    r = subprocess.run([*CLI, "simulate", "--duration", str(DURATION), "--out", str(bag), "--quiet"],
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    return bag
-
-
 def test_up_publishes_every_topic_at_its_rate_and_records_them(live_bag):
     from rosbags.highlevel import AnyReader
 
