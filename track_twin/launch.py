@@ -6,8 +6,9 @@ first sample:
 
 1. recorder (if ``--record``) and stress node start;
 2. the launcher (itself a small rclpy node) waits until the stress node's ``/track/link_stress``
-   publisher has matched the recorder (the stress node reports its matched count on /diagnostics)
-   and both subscribe to the state topics;
+   publisher has matched the launcher and the recorder (the stress node reports its matched count
+   on /diagnostics; started with ``--wait-subscribers``, it subscribes to the state topics only
+   then, also when it is restarted) and both subscribe to the state topics;
 3. the simulation node starts with ``--wait-subscribers N`` and publishes nothing until N
    subscriptions matched each state topic.
 
@@ -130,7 +131,10 @@ class Launcher:
             topics = [] if spec == "all" else ["--topics", *(t.strip() for t in spec.split(","))]
             self.children["record"] = Child("record", [py, "-m", "track_twin.record", "-o", str(self.record),
                                                        *topics])
-        self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base])
+        # the stress node subscribes to the states only once the launcher (and the recorder) matched
+        # its output, so no stress goes unrecorded, also after a restart (--restart on-failure)
+        self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base, "--wait-subscribers", str(n_subs),
+                                                   "--wait-timeout", str(self.cfg.launcher.discovery_timeout)])
         self.children["sim"] = Child("sim", [py, "-m", "track_sim.node", *base, "--wait-subscribers", str(n_subs),
                                              "--wait-others", "1" if self.record else "0",
                                              "--wait-timeout", str(self.cfg.launcher.discovery_timeout),
@@ -227,7 +231,7 @@ class Launcher:
         if rec:
             rec.start(self.quiet)
         stress.start(self.quiet)
-        need = 1 if rec else 0
+        need = 2 if rec else 1  # the launcher's own subscription and the recorder's
         ok = self._wait("the stress node and recorder to subscribe and match", lambda: (
             self._subscribers("/track/body_states", "track_stress_node") >= 1
             and (rec is None or self.node.count_subscribers("/track/link_stress") >= 2)
