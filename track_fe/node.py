@@ -149,9 +149,9 @@ class StressNode:
         self.est.reset()
 
     # ---- faults -------------------------------------------------------------------------------
-    def _fault(self, kind: str, message: str, level: int = WARN, **values) -> int:
+    def _fault(self, kind: str, message: str, level: int = WARN, by: int = 1, **values) -> int:
         self._fault_time[kind] = time.monotonic()
-        return self.health.fault(kind, f"fault {kind}", message, level=level, **values)
+        return self.health.fault(kind, f"fault {kind}", message, level=level, by=by, **values)
 
     # ---- input --------------------------------------------------------------------------------
     def _callback(self, name: str):
@@ -263,7 +263,7 @@ class StressNode:
             new = n - self._sync_seen.get(kind, 0)
             if new > 0:
                 self._sync_seen[kind] = n
-                self._fault(kind, f"{new} {what[kind]} (last released step {self.sync.last_released})", total=n)
+                self._fault(kind, f"{new} {what[kind]} (last released step {self.sync.last_released})", by=new)
         mono = time.monotonic()
         for kind, t_last in self._fault_time.items():
             if mono - t_last > FAULT_HOLD and not (kind == "burst" and self._burst):

@@ -44,10 +44,10 @@ class HealthStatus:
             if level >= ERROR and (old is None or old.level < ERROR or old.message != message):
                 self._urgent = True
 
-    def fault(self, kind: str, aspect: str, message: str, level: int = WARN, **values) -> int:
-        """Count a fault of ``kind`` and set ``aspect``'s status naming it; returns the count."""
+    def fault(self, kind: str, aspect: str, message: str, level: int = WARN, by: int = 1, **values) -> int:
+        """Count ``by`` faults of ``kind`` and set ``aspect``'s status naming it; returns the count."""
         with self._lock:
-            self.faults[kind] += 1
+            self.faults[kind] += by
             n = self.faults[kind]
         self.set(aspect, level, f"{message} ({kind} x{n})", **{f"count_{kind}": n}, **values)
         return n

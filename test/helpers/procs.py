@@ -16,11 +16,15 @@ from collections.abc import Callable
 class Proc:
     """A suite process; output goes to a temp file (no pipe to fill up)."""
 
-    def __init__(self, *argv: str, env: dict | None = None):
+    def __init__(self, *argv: str, env: dict | None = None, prefix: list[str] | tuple[str, ...] = (),
+                 unset: tuple[str, ...] = ()):
+        """``prefix``: a command the Python process runs under (``ip netns exec NS``: it execs, so
+        the pid and signals are the Python process's); ``unset``: environment variables removed."""
         self.log = tempfile.NamedTemporaryFile("w+", prefix="proc_", suffix=".log", delete=False)
         self.argv = [sys.executable, *argv]
-        self.p = subprocess.Popen(self.argv, stdout=self.log, stderr=subprocess.STDOUT,
-                                  env={**os.environ, **(env or {})}, start_new_session=True)
+        environ = {k: v for k, v in {**os.environ, **(env or {})}.items() if k not in unset}
+        self.p = subprocess.Popen([*prefix, *self.argv], stdout=self.log, stderr=subprocess.STDOUT,
+                                  env=environ, start_new_session=True)
 
     def output(self) -> str:
         self.log.flush()
@@ -67,3 +71,51 @@ def spin_until(node, pred: Callable[[], bool], timeout: float, what: str, procs:
             tails = "\n".join(p.output()[-2000:] for p in procs)
             raise AssertionError(f"timeout ({timeout} s) waiting for {what}\n{tails}")
         rclpy.spin_once(node, timeout_sec=0.02)
+
+
+# ---- suite-specific helpers (reliability tests) ----------------------------------------------------
+def level_of(status) -> int:
+    """A DiagnosticStatus level as an int (rclpy gives a one-byte ``bytes``)."""
+    lv = status.level
+    return lv[0] if isinstance(lv, (bytes, bytearray)) else int(lv)
+
+
+def values_of(status) -> dict[str, str]:
+    return {kv.key: kv.value for kv in status.values}
+
+
+def instants_of(bag) -> list[tuple[int, dict[str, bytes]]]:
+    """The complete instants of a suite bag: (step, {state topic: raw CDR}) in step order."""
+    from track_twin.bag import BagReader
+    from track_twin.bag.cdr import header_step
+    from track_twin.topics import STATE_TOPICS
+
+    by_step: dict[int, dict[str, bytes]] = {}
+    for m in BagReader(bag).messages(list(STATE_TOPICS)):
+        by_step.setdefault(header_step(m.raw), {})[m.topic] = bytes(m.raw)
+    return [(s, by_step[s]) for s in sorted(by_step) if len(by_step[s]) == len(STATE_TOPICS)]
+
+
+def reference_estimator(params=None):
+    """A StressEstimator built exactly as the stress node builds it from the suite params."""
+    from track_fe import LinkModel, StressEstimator
+    from track_sim.config import load_vehicle_config
+    from track_twin.params import load_suite_params, parse_link_list, resolve_config_path
+
+    cfg, _ = load_suite_params(params)
+    vcfg, _ = load_vehicle_config(resolve_config_path(cfg.sim_node.vehicle_config))
+    link = LinkModel.from_yaml(resolve_config_path(cfg.stress_node.link_config))
+    return StressEstimator(link, links=parse_link_list(cfg.stress_node.monitored_links),
+                           dt=1.0 / cfg.sim_node.publish_rate_hz, gravity=vcfg.simulation.gravity,
+                           step_dt=vcfg.simulation.dt)
+
+
+def netns_available() -> str | None:
+    """None if this process may create network namespaces (root with ``ip``), else why not."""
+    import shutil
+
+    if shutil.which("ip") is None:
+        return "the 'ip' command (iproute2) is not installed"
+    if os.geteuid() != 0:
+        return f"not root (euid {os.geteuid()}); network namespaces need root (CI runs as root)"
+    return None
