@@ -57,12 +57,14 @@ class Child:
     restarts: int = 0
     expected_exit: bool = False
     lines: list[str] = field(default_factory=list)
+    pump: threading.Thread | None = None
 
     def start(self, quiet: bool) -> None:
         self.expected_exit = False
         self.proc = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      bufsize=1, start_new_session=True, preexec_fn=_die_with_parent)
-        threading.Thread(target=self._pump, args=(self.proc, quiet), daemon=True).start()
+        self.pump = threading.Thread(target=self._pump, args=(self.proc, quiet), daemon=True)
+        self.pump.start()
         print(f"[launcher] started {self.name} (pid {self.proc.pid})", flush=True)
 
     def _pump(self, proc: subprocess.Popen, quiet: bool) -> None:
@@ -100,7 +102,7 @@ def describe_exit(code: int | None) -> str:
         return "not started"
     if code < 0:
         return f"killed by {signal.Signals(-code).name}"
-    return {0: "exited cleanly", 2: "config error", 3: "simulation diverged",
+    return {0: "exited cleanly", 2: "config error", 3: "diverged",
             4: "discovery timeout"}.get(code, f"exit code {code}")
 
 
@@ -294,8 +296,14 @@ class Launcher:
                 self._log(f"recorder {describe_exit(rc)}")
                 code = code or EXIT_NODE_FAILED
         for c in self.children.values():
-            if c.proc is not None and c.proc.returncode not in (0, None) and not c.expected_exit and code == 0:
-                code = EXIT_NODE_FAILED
+            if c.proc is not None and c.proc.returncode not in (0, None) and not c.expected_exit:
+                if code == 0:
+                    code = EXIT_NODE_FAILED
+                if self.quiet:  # its output was not echoed: show why it failed (a config error's line)
+                    if c.pump is not None:
+                        c.pump.join(timeout=2.0)
+                    for line in [x for x in c.lines if x.strip()][-3:]:
+                        print(f"[{c.name}] {line}", flush=True)
         if self.record:
             self._log(f"bag: {self.record}")
         return code
