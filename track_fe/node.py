@@ -41,8 +41,9 @@ from the DDS reception of that message (its ``received_timestamp``), so time wai
 reader's queue counts too (a backlog shows there first).
 
 ``--wait-subscribers N``: subscribe to the state topics only once N subscriptions matched
-``/track/link_stress`` (e.g. the launcher and the recorder), so nothing it computes goes
-unrecorded, also after a restart; exit 4 if that takes longer than ``--wait-timeout``.
+``/track/link_stress`` (e.g. the launcher and the recorder) and so did every subscription the
+ROS graph shows on it, so nothing it computes goes unrecorded, also after a restart; exit 4 if
+that takes longer than ``--wait-timeout``.
 """
 
 from __future__ import annotations
@@ -119,16 +120,25 @@ class StressNode:
     def _subscribe(self) -> None:
         for name in STATE_TOPICS:
             t = topic(name)
-            self.subs.append(self.node.create_subscription(message_class(t.type_name), name,
-                                                           self._callback(name), qos_profile(t)))
+            self.subs.append((name, self.node.create_subscription(message_class(t.type_name), name,
+                                                                  self._callback(name), qos_profile(t))))
         self.health.set("input", OK, "waiting for state topics")
 
     def _check_matched(self) -> None:
+        """Go once N subscriptions matched and every subscription the graph shows on the topic did
+        (another subscriber, e.g. a test's or a dashboard's, must not stand in for the recorder);
+        one that stays unmatched for 3 s (incompatible QoS) is not waited for."""
         n = self.pub.get_subscription_count()
-        if n >= self.wait_subscribers:
+        me = (self.node.get_namespace(), self.node.get_name())
+        shown = sum(1 for i in self.node.get_subscriptions_info_by_topic(self.pub.topic_name)
+                    if (i.node_namespace, i.node_name) != me)
+        now = time.monotonic()
+        if n >= self.wait_subscribers and n < shown:
+            self._unmatched_since = getattr(self, "_unmatched_since", None) or now
+        if n >= self.wait_subscribers and (n >= shown or now - self._unmatched_since > 3.0):
             self.node.destroy_timer(self._wait_timer)
             self._subscribe()
-        elif time.monotonic() > self._wait_deadline:
+        elif now > self._wait_deadline:
             self.node.destroy_timer(self._wait_timer)
             self.health.set("input", ERROR, f"/track/link_stress matched {n}/{self.wait_subscribers} subscribers "
                             f"within {self._wait_timeout:g} s")
@@ -155,14 +165,20 @@ class StressNode:
 
     # ---- input --------------------------------------------------------------------------------
     def _callback(self, name: str):
-        if name == STATE_TOPICS[0]:
-            def cb(msg, info):
-                self._burst_check(info.get("source_timestamp", 0))
-                self._on_message(name, msg, info)
-        else:
-            def cb(msg, info):
-                self._on_message(name, msg, info)
+        def cb(msg, info):
+            self._take(name, msg, info)
+            # the other messages of the instant are usually queued by now: take them here rather
+            # than one executor wake-up each (~0.1 ms apiece at 3 x 500 messages/s)
+            for other, sub in self.subs:
+                if other != name:
+                    while (got := sub.handle.take_message(sub.msg_type, False)) is not None:
+                        self._take(other, *got)
         return cb
+
+    def _take(self, name: str, msg, info) -> None:
+        if name == STATE_TOPICS[0]:
+            self._burst_check(info.get("source_timestamp", 0))
+        self._on_message(name, msg, info)
 
     def _burst_check(self, src_ns: int) -> None:
         """Instants sent faster than BURST_FACTOR x nominal over BURST_WINDOW s: one fault per burst."""

@@ -7,7 +7,9 @@ parameters), the simulator's snapshot columns copied into messages out; no physi
   topics of :class:`track_twin.streams.StateStream`, all stamped with the sim time and the step.
 * ``real_time_factor`` 1.0 paces sim time to the wall clock, 0 runs as fast as possible. When it
   cannot keep pace it says so on /diagnostics (WARN, with the achieved factor and the count of
-  slips) instead of slipping silently.
+  slips) instead of slipping silently. After a short stall (< :data:`MAX_LAG`) it catches up at
+  most :data:`CATCH_UP` (2) times the requested pace, not in a burst; behind by more, it
+  re-anchors (a slip).
 * Co-simulation input ``/track/cmd_sprocket_speed`` (std_msgs/Float64, rad/s): the sprocket
   follows the command with the configured bounded acceleration; with no command it follows the
   configured drive profile.
@@ -30,6 +32,12 @@ from track_twin.nodeutil import EXIT_DISCOVERY, EXIT_DIVERGED, EXIT_OK, declare_
 from track_twin.topics import STATE_TOPICS, TOPICS, message_class, qos_profile
 
 NAME = "track_sim_node"
+MAX_LAG = 0.25
+"""s: behind the wall clock by more than this, the node re-anchors its pace (a slip, counted)."""
+CATCH_UP = 2.0
+"""Behind by less, it catches up at most this many times the requested pace, so a stall of the
+process (a GC pause, a loaded machine) never turns into a burst at full simulation speed for
+the subscribers (the stress node reports bursts above 3x)."""
 
 
 class SimNode:
@@ -161,6 +169,7 @@ class SimNode:
             rtf = self.p["real_time_factor"]
             h = self.every * sim.dt
             wall0, sim0 = time.monotonic(), sim.t
+            released = wall0
             win_wall, win_sim = wall0, sim.t
             self.health.set("simulation", OK, "running")
             while not self._stop.is_set() and sim.t < t_end - 1e-9:
@@ -183,13 +192,16 @@ class SimNode:
                 for snap in sim.run(duration=h, every=self.every):
                     self._publish(snap)
                 if rtf > 0:
+                    now = time.monotonic()
                     target = wall0 + (sim.t - sim0) / rtf
-                    lag = time.monotonic() - target
-                    if lag < 0:
-                        time.sleep(-lag)
-                    elif lag > 0.25:  # cannot keep pace: say so, re-anchor instead of bursting
+                    if now - target > MAX_LAG:  # cannot keep pace: say so, re-anchor instead of bursting
                         self.slips += 1
-                        wall0, sim0 = time.monotonic(), sim.t
+                        wall0, sim0 = now, sim.t
+                    else:  # behind by less: catch up, but never faster than CATCH_UP x the pace
+                        wake = max(target, released + h / (rtf * CATCH_UP))
+                        if wake > now:
+                            time.sleep(wake - now)
+                    released = time.monotonic()
                 now = time.monotonic()
                 if now - win_wall >= 1.0:
                     achieved = (sim.t - win_sim) / (now - win_wall)

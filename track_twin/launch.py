@@ -158,22 +158,38 @@ class Launcher:
         self._ctx = rclpy.Context()
         rclpy.init(context=self._ctx, args=["track-twin-up"])
         self.node = rclpy.create_node("track_twin_launcher", context=self._ctx, start_parameter_services=False)
+        # the two full-rate streams are only polled for their last step (a few times a second, on a
+        # node no executor spins): a callback per message cost the launcher ~0.3 of a core at 500 Hz
+        self._poll_node = rclpy.create_node("track_twin_launcher_steps", context=self._ctx,
+                                            start_parameter_services=False)
+        self._steps = []
         for name, attr in (("/track/body_states", "last_state_step"), ("/track/link_stress", "last_stress_step")):
             t = topic(name)
-            self.node.create_subscription(message_class(t.type_name), name, self._step_cb(attr), qos_profile(t),
-                                          raw=True)
+            sub = self._poll_node.create_subscription(message_class(t.type_name), name, lambda _: None,
+                                                      qos_profile(t), raw=True)
+            self._steps.append((sub, attr))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos_profile("/diagnostics"))
         from rclpy.executors import SingleThreadedExecutor
 
         self._ex = SingleThreadedExecutor(context=self._ctx)
         self._ex.add_node(self.node)
 
-    def _step_cb(self, attr: str):
-        def cb(data: bytes) -> None:
-            setattr(self, attr, header_step(data))
-            if attr == "last_stress_step":
-                self.last_stress_wall = time.monotonic()
-        return cb
+    def _spin_once(self, timeout: float) -> None:
+        self._ex.spin_once(timeout_sec=timeout)
+        self._poll_steps()
+
+    def _poll_steps(self) -> None:
+        for sub, attr in self._steps:
+            last = None
+            while True:
+                got = sub.handle.take_message(sub.msg_type, True)
+                if got is None:
+                    break
+                last = got[0]
+            if last is not None:
+                setattr(self, attr, header_step(last))
+                if attr == "last_stress_step":
+                    self.last_stress_wall = time.monotonic()
 
     def _on_diag(self, msg) -> None:
         for st in msg.status:
@@ -187,7 +203,7 @@ class Launcher:
     def _spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self._ex.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+            self._spin_once(min(0.05, max(0.0, end - time.monotonic())))
 
     def _wait(self, what: str, pred, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
@@ -200,7 +216,7 @@ class Launcher:
             if time.monotonic() > deadline:
                 print(f"[launcher] timeout after {timeout:g} s waiting for {what}", flush=True)
                 return False
-            self._ex.spin_once(timeout_sec=0.05)
+            self._spin_once(0.05)
         return True
 
     def _subscribers(self, topic_name: str, node_name: str) -> int:
@@ -220,6 +236,7 @@ class Launcher:
             for s, h in old.items():
                 signal.signal(s, h)
             self.node.destroy_node()
+            self._poll_node.destroy_node()
             self._ctx.try_shutdown()
         return code
 
@@ -244,7 +261,7 @@ class Launcher:
         sim.start(self.quiet)
         last_print = time.monotonic()
         while True:
-            self._ex.spin_once(timeout_sec=0.05)
+            self._spin_once(0.05)
             if self._stop.is_set():
                 self._log("stop requested")
                 return self._shutdown(EXIT_OK)

@@ -18,6 +18,7 @@ import numpy as np
 LINKS = frozenset(range(13, 55))
 BODIES = frozenset(range(1, 55))
 CONTACT_PARTNERS = frozenset({1, *range(3, 13)})
+_FIRST_LINK, _LAST_LINK = min(LINKS), max(LINKS)
 MAX_ABS = 1.0e12
 """Largest magnitude accepted in any float field (SI units)."""
 
@@ -42,32 +43,42 @@ _ID_RULES = {
 
 def check_columns(topic: str, cols: dict[str, np.ndarray]) -> tuple[str, str] | None:
     """Same length in every array, finite floats of sane magnitude, known ids; body_states must
-    hold every link once."""
+    hold every link once. (One pass over all float fields at once when the message is good, ~10 us;
+    the field by field search only once something is wrong.)"""
     n = {k: len(v) for k, v in cols.items()}
     if len(set(n.values())) > 1:
         return "length_mismatch", f"{topic}: arrays of different lengths {n}"
+    floats = [v for v in cols.values() if v.dtype.kind == "f"]
+    if floats and floats[0].size:
+        peak = np.abs(np.concatenate(floats)).max()
+        if not peak <= MAX_ABS:  # NaN compares False: also taken for NaN
+            for k, v in cols.items():
+                if v.dtype.kind != "f":
+                    continue
+                bad = ~np.isfinite(v)
+                if bad.any():
+                    return "non_finite", f"{topic}: {k}[{int(np.argmax(bad))}] = {v[bad][0]}"
+            for k, v in cols.items():
+                big = np.abs(v) > MAX_ABS if v.dtype.kind == "f" else None
+                if big is not None and big.any():
+                    i = int(np.argmax(big))
+                    return "out_of_range", f"{topic}: {k}[{i}] = {v[i]:.3g}, beyond +-{MAX_ABS:.0e}"
     for k, v in cols.items():
-        if v.dtype.kind == "f":
-            bad = ~np.isfinite(v)
-            if bad.any():
-                return "non_finite", f"{topic}: {k}[{int(np.argmax(bad))}] = {v[bad][0]}"
-            big = np.abs(v) > MAX_ABS
-            if big.any():
-                i = int(np.argmax(big))
-                return "out_of_range", f"{topic}: {k}[{i}] = {v[i]:.3g}, beyond +-{MAX_ABS:.0e}"
-        elif k in _ID_RULES:
-            allowed, what = _ID_RULES[k]
-            ids = np.asarray(v, dtype=np.int64)
-            ok = (ids >= 0) & (ids < allowed.size)
-            ok[ok] = allowed[ids[ok]]
-            if not ok.all():
-                return "unknown_id", f"{topic}: {k} {int(ids[~ok][0])} is not {what}"
+        rule = _ID_RULES.get(k)
+        if rule is None or not v.size:
+            continue
+        allowed, what = rule
+        if int(v.max()) < allowed.size and allowed[v].all():
+            continue
+        ids = np.asarray(v, dtype=np.int64)
+        ok = ids < allowed.size
+        ok[ok] = allowed[ids[ok]]
+        return "unknown_id", f"{topic}: {k} {int(ids[~ok][0])} is not {what}"
     if "body_id" in cols:
-        ids = cols["body_id"]
-        if len(np.unique(ids)) != len(ids):
-            return "duplicate_id", f"{topic}: a body_id appears twice"
-        have = np.zeros(max(LINKS) + 1, dtype=bool)
-        have[ids] = True
-        if not have[min(LINKS):].all():
-            return "missing_body", f"{topic}: link {min(LINKS) + int(np.argmin(have[min(LINKS):]))} missing"
+        counts = np.bincount(cols["body_id"], minlength=_LAST_LINK + 1)
+        if counts.max(initial=0) > 1:
+            return "duplicate_id", f"{topic}: body_id {int(np.argmax(counts))} appears twice"
+        links = counts[_FIRST_LINK:_LAST_LINK + 1]
+        if links.min() == 0:
+            return "missing_body", f"{topic}: link {_FIRST_LINK + int(np.argmin(links))} missing"
     return None

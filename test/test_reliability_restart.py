@@ -1,0 +1,156 @@
+"""Issue 8, point 5: a stress node joining a running simulation, and ``--restart on-failure``.
+
+1. Late joiner: the sim node runs alone for over a second of sim time; a stress node started then
+   joins mid-stream. Its filters start from rest at the first complete instant it receives (every
+   output equals a fresh StressEstimator's fed the same instants from there: no state from before),
+   and exactly its first ``StressEstimator.warmup_steps`` outputs (50 = 0.1 s with the shipped
+   link_fe.yaml) carry ``warmup: true``; joining is not reported as a fault.
+2. ``track-twin up --restart on-failure --record``: the stress node is SIGKILLed while the suite
+   runs; the launcher restarts it, the run goes on to its end and the launcher exits 6 (completed
+   after restarting). The bag holds every published instant; the stresses run without a hole up to
+   the kill and from the restart to the last instant, and each stretch starts with exactly
+   ``warmup_steps`` warm-up samples (the restarted node subscribes only once the recorder matched
+   its output, so none of its samples is missing from the bag).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+import rclpy
+from helpers.procs import Proc, reference_estimator, spin_until, values_of
+
+from track_twin.bag import BagReader
+from track_twin.bag.cdr import header_step
+from track_twin.topics import STATE_TOPICS, message_class, qos_profile, topic
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+
+STRESS_FIELDS = ("von_mises", "sxx", "syy", "sxy", "s1", "s3", "tau_max")
+
+
+@pytest.fixture
+def node():
+    rclpy.init()
+    n = rclpy.create_node("reliability_restart")
+    yield n
+    n.destroy_node()
+    rclpy.shutdown()
+
+
+def test_late_joiner_starts_from_rest_and_flags_its_warmup(node):
+    from track_twin.convert import to_columns
+
+    ref = reference_estimator()
+    warmup = ref.warmup_steps
+    assert warmup == 50  # documented: 0.1 s at 500 Hz with the shipped link_fe.yaml (estimator.warmup_*)
+    raw: dict[str, dict[int, bytes]] = {t: {} for t in STATE_TOPICS}
+    for t in STATE_TOPICS:
+        node.create_subscription(message_class(topic(t).type_name), t,
+                                 lambda b, t=t: raw[t].__setitem__(header_step(b), b), qos_profile(t), raw=True)
+    out = []
+    node.create_subscription(message_class("track_msgs/msg/LinkStress"), "/track/link_stress", out.append,
+                             qos_profile("/track/link_stress"))
+    diag = {}
+    node.create_subscription(message_class("diagnostic_msgs/msg/DiagnosticArray"), "/diagnostics",
+                             lambda m: diag.update({s.name: s for s in m.status}), qos_profile("/diagnostics"))
+    with Proc("-m", "track_sim.node", "--ros-args", "-p", "markers_rate_hz:=0.0") as sim:
+        spin_until(node, lambda: raw[STATE_TOPICS[0]] and max(raw[STATE_TOPICS[0]]) > 2500, 120,
+                   "1 s of simulation before the stress node starts", (sim,))
+        step_at_start = max(raw[STATE_TOPICS[0]])
+        # --wait-subscribers 1: it subscribes to the states only once this test receives its output,
+        # so the test sees its very first sample
+        with Proc("-m", "track_fe.node", "--wait-subscribers", "1") as stress:
+            spin_until(node, lambda: len(out) >= warmup + 150, 120, "stresses of the late joiner", (sim, stress))
+            spin_until(node, lambda: "track_stress_node: filter" in diag and int(values_of(
+                diag["track_stress_node: filter"]).get("samples_since_start", 0)) > warmup, 30,
+                "the stress node's filter status", (sim, stress))
+    steps = [int(m.step) for m in out]
+    assert steps[0] > step_at_start, "the stress node saw the stream only from when it joined"
+    assert all(b - a == 5 for a, b in zip(steps, steps[1:])), "no instant lost after joining"
+    flags = [bool(m.warmup) for m in out]
+    assert flags == [True] * warmup + [False] * (len(out) - warmup), flags[: warmup + 5]
+    assert values_of(diag["track_stress_node: filter"])["warmup_steps"] == str(warmup)
+    faults = [n for n in diag if n.startswith("track_stress_node: fault")]
+    assert not faults, {n: diag[n].message for n in faults}
+    # from rest at its first instant: a fresh estimator fed the same instants gives the same stresses
+    classes = {t: message_class(topic(t).type_name) for t in STATE_TOPICS}
+    from rclpy.serialization import deserialize_message
+
+    worst = scale = 0.0
+    for m in out:
+        cols = [to_columns(deserialize_message(raw[t][int(m.step)], classes[t])) for t in STATE_TOPICS]
+        want = ref.update(*cols, int(m.step))
+        a = np.stack([want[f] for f in STRESS_FIELDS])
+        b = np.stack([np.asarray(getattr(m, f)) for f in STRESS_FIELDS])
+        scale, worst = max(scale, np.abs(a).max()), max(worst, np.abs(a - b).max())
+    assert worst <= 1e-9 * scale, (worst, scale)
+
+
+def test_restart_on_failure_restarts_a_killed_stress_node_and_says_so(node, tmp_path):
+    bag = tmp_path / "bag"
+    p = subprocess.Popen([sys.executable, "-m", "track_twin.cli", "up", "--duration", "10", "--record", str(bag),
+                          "--restart", "on-failure", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True)
+    lines: list[str] = []
+    started = threading.Event()
+
+    def pump():
+        for line in p.stdout:
+            lines.append(line)
+            if "starting the simulation" in line:
+                started.set()
+
+    threading.Thread(target=pump, daemon=True).start()
+    try:
+        seen = []
+        sub = node.create_subscription(message_class("track_msgs/msg/LinkStress"), "/track/link_stress",
+                                       seen.append, qos_profile("/track/link_stress"))
+        spin_until(node, lambda: started.is_set() or p.poll() is not None, 120, "the suite to start")
+        spin_until(node, lambda: len(seen) > 100 or p.poll() is not None, 120, "stresses flowing")
+        assert p.poll() is None, "".join(lines)
+        pid = next(int(m.group(1)) for m in (re.search(r"started stress \(pid (\d+)\)", x) for x in lines) if m)
+        node.destroy_subscription(sub)  # the stresses are checked in the bag; spare the CPU
+        os.kill(pid, signal.SIGKILL)
+        p.wait(timeout=180)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    out = "".join(lines)
+    assert p.returncode == 6, out
+    assert "stress node killed by SIGKILL" in out and "restarting stress (1/3)" in out, out
+    assert len(re.findall(r"started stress \(pid \d+\)", out)) == 2, out
+    assert "track-twin up:" not in out, out  # 6 is a completed run: no failure line
+
+    ref = reference_estimator()
+    r = BagReader(bag, strict=True)
+    assert r.finalised and not r.problems
+    body = sorted(header_step(m.raw) for m in r.messages(["/track/body_states"]))
+    assert body[0] == 5 and all(b - a == 5 for a, b in zip(body, body[1:])), "a hole in the recorded states"
+    assert body[-1] == 10.0 / 4e-4, body[-1]  # the run went on to its end
+    stress = sorted((int(m.step), bool(m.warmup)) for _, _, m in r.decoded(["/track/link_stress"]))
+    steps = [s for s, _ in stress]
+    holes = [(a, b) for a, b in zip(steps, steps[1:]) if b - a != 5]
+    assert holes, "no outage in the stresses: the kill did not happen?"
+    outage = max(holes, key=lambda h: h[1] - h[0])
+    assert steps[0] == body[0] and steps[-1] == body[-1], "stresses from the first to the last instant"
+    # Any other hole (a CPU-starved node losing samples: the machine is shared) must have been seen
+    # and reported by the stress node as lost samples; normally there is none.
+    others = sum((b - a) // 5 - 1 for a, b in holes if (a, b) != outage)
+    if others:
+        outputs = [st for _, _, m in r.decoded(["/diagnostics"]) for st in m.status
+                   if st.name == "track_stress_node: output"]
+        assert others <= int(values_of(outputs[-1])["lost_samples"]), (holes[:10], values_of(outputs[-1]))
+    cut = steps.index(outage[1])
+    for stretch in (stress[:cut], stress[cut:]):
+        flags = [w for _, w in stretch]
+        assert flags[: ref.warmup_steps] == [True] * ref.warmup_steps, "warm-up at each (re)start"
+        assert not any(flags[ref.warmup_steps:]), "warm-up only at the start of a stretch"
