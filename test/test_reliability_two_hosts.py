@@ -1,0 +1,127 @@
+"""Issue 8, point 6: the suite on two "hosts": two network namespaces joined by a veth pair.
+
+Namespace A holds the simulation node; namespace B the stress node, the recorder and a small
+watcher (test/helpers/stress_watch.py: the test process cannot join a namespace). Discovery is
+plain DDS over that link: ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` in the namespaces (the test
+session itself is localhost-only), the session's own ``ROS_DOMAIN_ID``, multicast routed over the
+veth. Nothing home-made carries data: the test checks that the recorded bytes did cross the veth
+(its receive counter in B), that the stress stream flowed back to the recorder, and that the bag
+is complete: every instant the simulation published (its own count, from its last diagnostic, also
+recorded) is in the bag on every state topic, with its stresses.
+
+Needs root (``ip netns``); CI runs as root. Without it the test FAILS saying why (it does not skip).
+The namespaces (and with them the veth pair) are deleted in a finaliser, also on failure.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+from helpers.procs import Proc, netns_available, values_of
+
+from track_twin.bag import BagReader
+from track_twin.bag.cdr import header_step
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+
+HERE = Path(__file__).resolve().parent
+DURATION = 3.0
+SIM_TOPICS = ("/clock", "/track/body_states", "/track/contacts", "/track/joint_forces", "/joint_states")
+
+
+def ip(*args: str) -> str:
+    r = subprocess.run(["ip", *args], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"ip {' '.join(args)}: {r.stderr.strip()}")
+    return r.stdout
+
+
+@pytest.fixture
+def two_hosts():
+    why = netns_available()
+    if why is not None:
+        pytest.fail(f"two-host test needs network namespaces: {why}", pytrace=False)
+    tag = f"{os.getpid() % 100000}"
+    a, b = f"tt{tag}a", f"tt{tag}b"
+    va, vb = f"ttv{tag}a", f"ttv{tag}b"
+    made = []
+    try:
+        for ns in (a, b):
+            ip("netns", "add", ns)
+            made.append(ns)
+        ip("link", "add", va, "type", "veth", "peer", "name", vb)
+        ip("link", "set", va, "netns", a)
+        ip("link", "set", vb, "netns", b)
+        for ns, dev, addr in ((a, va, "10.213.0.1/24"), (b, vb, "10.213.0.2/24")):
+            ip("-n", ns, "addr", "add", addr, "dev", dev)
+            ip("-n", ns, "link", "set", "lo", "up")
+            ip("-n", ns, "link", "set", dev, "up")
+            ip("-n", ns, "route", "add", "224.0.0.0/4", "dev", dev)  # DDS discovery is multicast
+    except RuntimeError as e:
+        for ns in made:
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+        pytest.fail(f"could not set up the network namespaces: {e}", pytrace=False)
+    try:
+        yield {"a": a, "b": b, "veth_b": vb}
+    finally:
+        for ns in made:  # deleting a namespace deletes the veth end in it, and with it the pair
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+
+
+def rx_bytes(ns: str, dev: str) -> int:
+    out = ip("-n", ns, "-s", "-j", "link", "show", dev)
+    return int(json.loads(out)[0]["stats64"]["rx"]["bytes"])
+
+
+def test_sim_in_one_namespace_stress_and_recorder_in_another(two_hosts, tmp_path):
+    a, b = two_hosts["a"], two_hosts["b"]
+    env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}  # across the link; same ROS_DOMAIN_ID as the session
+    in_a, in_b = ["ip", "netns", "exec", a], ["ip", "netns", "exec", b]
+    bag = tmp_path / "bag"
+    rx0 = rx_bytes(b, two_hosts["veth_b"])
+    with Proc("-m", "track_twin.record", "-o", str(bag), prefix=in_b, env=env) as rec, \
+            Proc(str(HERE / "helpers" / "stress_watch.py"), "180", prefix=in_b, env=env) as watch, \
+            Proc("-m", "track_fe.node", "--wait-subscribers", "2", "--wait-timeout", "120", prefix=in_b,
+                 env=env) as stress:
+        # the sim publishes nothing before the stress node and the recorder (over the link) matched
+        # each state topic, and the recorder its other topics; the stress node subscribes only once
+        # the recorder and the watcher matched its output
+        with Proc("-m", "track_sim.node", "--wait-subscribers", "2", "--wait-others", "1", "--wait-timeout", "120",
+                  "--ros-args", "-p", f"duration:={DURATION}", prefix=in_a, env=env) as sim:
+            try:
+                assert sim.wait(240) == 0, sim.output()[-3000:]
+            except subprocess.TimeoutExpired:
+                pytest.fail(f"the sim node did not finish:\n{sim.output()[-2000:]}\n{stress.output()[-2000:]}")
+        try:
+            assert watch.wait(120) == 0, watch.output()[-2000:] + stress.output()[-2000:]
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"the stress node did not answer the last step:\n{watch.output()[-2000:]}")
+        seen = json.loads(watch.output().strip().splitlines()[-1])
+        assert stress.stop() == 0, stress.output()[-2000:]
+        assert rec.stop() == 0, rec.output()[-2000:]
+    crossed = rx_bytes(b, two_hosts["veth_b"]) - rx0
+
+    r = BagReader(bag, strict=True)
+    assert r.finalised and not r.problems
+    published = seen["published"]
+    assert published == round(DURATION * 500), seen
+    diag = [st for _, _, m in r.decoded(["/diagnostics"]) for st in m.status
+            if st.name == "track_sim_node: simulation" and st.message == "finished"]
+    assert diag and int(values_of(diag[-1])["published"]) == published
+    steps = sorted(header_step(m.raw) for m in r.messages(["/track/body_states"]))
+    assert steps == list(range(5, 5 * published + 1, 5)), "every published instant recorded, in order"
+    for t in SIM_TOPICS:
+        assert r.topics[t].message_count == published, (t, r.topics[t].message_count)
+    for t in ("/track/contacts", "/track/joint_forces"):
+        assert sorted(header_step(m.raw) for m in r.messages([t])) == steps, t
+    assert sorted(header_step(m.raw) for m in r.messages(["/track/link_stress"])) == steps, \
+        "a stress for every published instant"
+    assert r.topics["/track/markers"].message_count >= DURATION * 10 - 1
+    # the simulation's data reached namespace B over the veth (DDS chose the link, not shared memory)
+    sim_bytes = sum(len(m.raw) for m in r.messages(list(SIM_TOPICS)))
+    print(f"crossed the veth: {crossed / 1e6:.1f} MB; recorded sim topics {sim_bytes / 1e6:.1f} MB")
+    assert crossed >= sim_bytes, (crossed, sim_bytes)
