@@ -165,8 +165,10 @@ class Launcher:
         self._steps = []
         for name, attr in (("/track/body_states", "last_state_step"), ("/track/link_stress", "last_stress_step")):
             t = topic(name)
-            sub = self._poll_node.create_subscription(message_class(t.type_name), name, lambda _: None,
-                                                      qos_profile(t), raw=True)
+            qos = qos_profile(t)
+            qos.depth = 10  # only the newest step matters (reliable still; the writers keep their history)
+            sub = self._poll_node.create_subscription(message_class(t.type_name), name, lambda _: None, qos,
+                                                      raw=True)
             self._steps.append((sub, attr))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos_profile("/diagnostics"))
         from rclpy.executors import SingleThreadedExecutor
