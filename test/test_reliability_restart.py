@@ -11,6 +11,8 @@
    the kill and from the restart to the last instant, and each stretch starts with exactly
    ``warmup_steps`` warm-up samples (the restarted node subscribes only once the recorder matched
    its output, so none of its samples is missing from the bag).
+3. The same for a SIGKILLed recorder: restarted into ``<bag>.restart1`` (it cannot reopen the
+   unfinalised bag of the one that died); ``track-twin bag repair`` recovers the first bag; exit 6.
 """
 
 from __future__ import annotations
@@ -154,3 +156,47 @@ def test_restart_on_failure_restarts_a_killed_stress_node_and_says_so(node, tmp_
         flags = [w for _, w in stretch]
         assert flags[: ref.warmup_steps] == [True] * ref.warmup_steps, "warm-up at each (re)start"
         assert not any(flags[ref.warmup_steps:]), "warm-up only at the start of a stretch"
+
+
+def test_restart_on_failure_restarts_a_killed_recorder_into_a_continuation_bag(node, tmp_path):
+    """A restarted recorder cannot reopen the bag its predecessor left: it continues in
+    ``<bag>.restart1``; the first bag is repaired by ``track-twin bag repair``; together they hold
+    the run except the outage."""
+    bag = tmp_path / "bag"
+    p = subprocess.Popen([sys.executable, "-m", "track_twin.cli", "up", "--duration", "8", "--record", str(bag),
+                          "--restart", "on-failure", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True)
+    lines: list[str] = []
+    threading.Thread(target=lambda: lines.extend(p.stdout), daemon=True).start()
+    try:
+        seen = []
+        sub = node.create_subscription(message_class("track_msgs/msg/BodyStates"), "/track/body_states",
+                                       seen.append, qos_profile("/track/body_states"), raw=True)
+        spin_until(node, lambda: len(seen) > 500 or p.poll() is not None, 120, "the suite running for 1 s")
+        node.destroy_subscription(sub)
+        assert p.poll() is None, "".join(lines)
+        pid = next(int(m.group(1)) for m in (re.search(r"started record \(pid (\d+)\)", x) for x in lines) if m)
+        os.kill(pid, signal.SIGKILL)
+        p.wait(timeout=180)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    out = "".join(lines)
+    cont = tmp_path / "bag.restart1"
+    assert p.returncode == 6, out
+    assert "record node killed by SIGKILL" in out and f"the recorder continues in {cont}" in out, out
+    assert f"bag after recorder restart 1: {cont}" in out, out
+    second = BagReader(cont, strict=True)
+    assert second.finalised and not second.problems
+    r = subprocess.run([sys.executable, "-m", "track_twin.cli", "bag", "repair", str(bag)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    first = BagReader(bag, strict=True)
+    assert first.finalised
+    a = sorted(header_step(m.raw) for m in first.messages(["/track/body_states"]))
+    b = sorted(header_step(m.raw) for m in second.messages(["/track/body_states"]))
+    assert a[0] == 5 and b[-1] == 8.0 / 4e-4, (a[:1], b[-1:])   # from the first to the last instant
+    assert a[-1] < b[0], "the continuation starts after the first bag ends"
+    assert all(y - x == 5 for x, y in zip(b, b[1:])), "the continuation has no hole"
+    assert (b[0] - a[-1]) * 4e-4 < 6.0, "outage (restart + rediscovery + the lost open chunk) of a few seconds"

@@ -19,6 +19,12 @@ child that does not exit within ``launcher.shutdown_timeout`` gets SIGTERM, then
 run in their own sessions (a terminal's Ctrl-C reaches only the launcher, which keeps the order)
 and die with the launcher if it is killed (PR_SET_PDEATHSIG).
 
+``--restart on-failure`` restarts a stress node or recorder that died (up to
+``launcher.max_restarts`` times each); a restarted stress node starts its filters again (warm-up),
+a restarted recorder records into ``<bag>.restart<n>`` beside the first bag (the bag of the one that
+died is left unfinalised for ``track-twin bag repair``); messages published while it was down are
+not in either. The simulation is never restarted (its exit ends the run).
+
 Exit codes: 0 clean run; 2 configuration error; 3 the simulation diverged; 4 discovery timeout;
 5 a node failed and was not (or no longer) restarted; 6 the run completed after restarting a
 failed node (``--restart on-failure``).
@@ -128,11 +134,12 @@ class Launcher:
             ros += ["-p", f"real_time_factor:={float(real_time_factor)}"]
         n_subs = 1 + (1 if self.record else 0)
         self.children: dict[str, Child] = {}
+        self.bags: list[Path] = []
         if self.record:
             spec = self.cfg.recorder.topics.strip()
-            topics = [] if spec == "all" else ["--topics", *(t.strip() for t in spec.split(","))]
-            self.children["record"] = Child("record", [py, "-m", "track_twin.record", "-o", str(self.record),
-                                                       *topics])
+            self._record_topics = [] if spec == "all" else ["--topics", *(t.strip() for t in spec.split(","))]
+            self.bags.append(self.record)
+            self.children["record"] = Child("record", self._record_argv(self.record))
         # the stress node subscribes to the states only once the launcher (and the recorder) matched
         # its output, so no stress goes unrecorded, also after a restart (--restart on-failure)
         self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base, "--wait-subscribers", str(n_subs),
@@ -147,6 +154,14 @@ class Launcher:
         self.stress_matched = 0
         self.sim_status = ""
         self._stop = threading.Event()
+
+    def _record_argv(self, bag: Path) -> list[str]:
+        return [sys.executable, "-m", "track_twin.record", "-o", str(bag), *self._record_topics]
+
+    def _continuation_bag(self, n: int) -> Path:
+        """A restarted recorder cannot reopen the bag its predecessor left (unfinalised): it records
+        into ``<bag>.restart<n>`` beside it."""
+        return self.record.with_name(f"{self.record.name}.restart{n}")
 
     # ---- the launcher's own small node ----------------------------------------------------------
     def _start_node(self):
@@ -280,6 +295,12 @@ class Launcher:
                     if self.restart == "on-failure" and c.restarts < self.cfg.launcher.max_restarts:
                         c.restarts += 1
                         self._log(f"restarting {c.name} ({c.restarts}/{self.cfg.launcher.max_restarts})")
+                        if c is rec:
+                            bag = self._continuation_bag(c.restarts)
+                            self._log(f"the recorder continues in {bag}; {self.bags[-1]} was left unfinalised "
+                                      f"(track-twin bag repair {self.bags[-1]} recovers its complete chunks)")
+                            self.bags.append(bag)
+                            c.argv = self._record_argv(bag)
                         c.start(self.quiet)
                     else:
                         return self._shutdown(EXIT_NODE_FAILED)
@@ -325,6 +346,8 @@ class Launcher:
                         print(f"[{c.name}] {line}", flush=True)
         if self.record:
             self._log(f"bag: {self.record}")
+            for i, bag in enumerate(self.bags[1:], 1):
+                self._log(f"bag after recorder restart {i}: {bag}")
         return code
 
 
