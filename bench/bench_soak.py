@@ -254,7 +254,6 @@ def summarise(duration, window, code, lines, watch, mem, cpu, b, t_start, bag, l
     # windows
     lat = np.array([(t - t_start, ms) for t, _, ms in watch.stress]) if watch.stress else np.zeros((0, 2))
     diag = [(t - t_start, v) for t, v in watch.diag]
-    mem_t = np.array([t for t, _ in mem])
     rows = []
     n_win = max(1, int(round(duration / window)))
     for i in range(n_win):
@@ -276,12 +275,12 @@ def summarise(duration, window, code, lines, watch, mem, cpu, b, t_start, bag, l
     res["windows"] = rows
     # memory growth after the first window
     growth = {}
-    if mem:
-        k0 = int(np.searchsorted(mem_t, memory_ref, side="left"))
-        k0 = min(k0, len(mem) - 1)
+    running = [(t, m) for t, m in mem if t <= duration - 1.0] or mem  # up to the end of the run, not
+    if running:                                                        # the shutdown (which frees)
+        k0 = min(int(np.searchsorted([t for t, _ in running], memory_ref, side="left")), len(running) - 1)
         for n in PROCS:
-            a = next((m[n] for _, m in mem[k0:] if m.get(n)), None)
-            z = next((m[n] for _, m in reversed(mem) if m.get(n)), None)
+            a = next((m[n] for _, m in running[k0:] if m.get(n)), None)
+            z = next((m[n] for _, m in reversed(running) if m.get(n)), None)
             growth[n] = (z - a) / a if a and z else float("nan")
     res["memory_growth"] = growth
     res["memory_ref_s"] = memory_ref
@@ -336,7 +335,7 @@ def format_table(res: dict) -> str:
     out.append("lost on reliable topics: " + ", ".join(f"{k} {v}" for k, v in lost.items())
                + "; duplicates: " + ", ".join(f"{k} {v}" for k, v in res["duplicates"].items()))
     out.append(f"seen live by this watcher: {res['live_seen_states']} states, {res['live_seen_stresses']} stresses")
-    out.append(f"memory growth from t = {res['memory_ref_s']:g} s to the end: "
+    out.append(f"memory growth from t = {res['memory_ref_s']:g} s to the end of the run: "
                + ", ".join(f"{n} {100 * g:+.2f} %" for n, g in res["memory_growth"].items()))
     t = res["trend"]
     out.append("backlog trend, median of the first -> second half of the windows after the first: "

@@ -113,6 +113,7 @@ class StressNode:
             self._wait_deadline = time.monotonic() + wait_timeout
             self._wait_timeout = wait_timeout
             self.health.set("input", OK, f"waiting for {self.wait_subscribers} subscriber(s) of /track/link_stress")
+            self._unmatched_since: float | None = None
             self._wait_timer = node.create_timer(0.02, self._check_matched, clock=steady)
         else:
             self._subscribe()
@@ -133,8 +134,8 @@ class StressNode:
         shown = sum(1 for i in self.node.get_subscriptions_info_by_topic(self.pub.topic_name)
                     if (i.node_namespace, i.node_name) != me)
         now = time.monotonic()
-        if n >= self.wait_subscribers and n < shown:
-            self._unmatched_since = getattr(self, "_unmatched_since", None) or now
+        if n >= self.wait_subscribers and n < shown and self._unmatched_since is None:
+            self._unmatched_since = now
         if n >= self.wait_subscribers and (n >= shown or now - self._unmatched_since > 3.0):
             self.node.destroy_timer(self._wait_timer)
             self._subscribe()
@@ -269,7 +270,7 @@ class StressNode:
                       latency_max_ms=f"{lat.max():.3f}", reception_latency_p50_ms=f"{np.percentile(rlat, 50):.3f}",
                       reception_latency_p99_ms=f"{np.percentile(rlat, 99):.3f}", input_rate_hz=f"{rate:.1f}",
                       **{f"sync_{k}": v for k, v in self.sync.counts.items()},
-                      faults=sum(self.health.faults.values()))
+                      faults=sum(self.health.faults.values()), burst_peak_rate_hz=f"{self._burst_peak:.0f}")
         what = {"duplicate": "duplicate message(s) dropped", "late": "out-of-order step(s) dropped",
                 "incomplete": "step(s) with a missing topic dropped", "overflow": "pending steps overflowed",
                 "rewind": "step went back (publisher restarted?): synchroniser and filters start over"}
@@ -295,7 +296,7 @@ class StressNode:
             self.health.set("filter", OK if finite else ERROR, "finite" if finite else "NOT FINITE",
                             q_finite=finite, q_max_abs=f"{float(np.abs(q).max()):.6g}",
                             samples_since_start=est.samples, warmup_steps=est.warmup_steps,
-                            warming_up=est.samples <= est.warmup_steps, restarts=est.restarts)
+                            warming_up=est.samples < est.warmup_steps, restarts=est.restarts)
 
 
 def _make(ros_args, own) -> int:
