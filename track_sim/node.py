@@ -8,7 +8,7 @@ parameters), the simulator's snapshot columns copied into messages out; no physi
 * ``real_time_factor`` 1.0 paces sim time to the wall clock, 0 runs as fast as possible. When it
   cannot keep pace it says so on /diagnostics (WARN, with the achieved factor and the count of
   slips) instead of slipping silently. After a short stall (< :data:`MAX_LAG`) it catches up at
-  most :data:`CATCH_UP` (2) times the requested pace, not in a burst; behind by more, it
+  most :data:`CATCH_UP` (2.5) times the requested pace, not in a burst; behind by more, it
   re-anchors (a slip).
 * Co-simulation input ``/track/cmd_sprocket_speed`` (std_msgs/Float64, rad/s): the sprocket
   follows the command with the configured bounded acceleration; with no command it follows the
@@ -34,10 +34,11 @@ from track_twin.topics import STATE_TOPICS, TOPICS, message_class, qos_profile
 NAME = "track_sim_node"
 MAX_LAG = 0.25
 """s: behind the wall clock by more than this, the node re-anchors its pace (a slip, counted)."""
-CATCH_UP = 2.0
+CATCH_UP = 2.5
 """Behind by less, it catches up at most this many times the requested pace, so a stall of the
-process (a GC pause, a loaded machine) never turns into a burst at full simulation speed for
-the subscribers (the stress node reports bursts above 3x)."""
+process (a GC pause, a loaded machine) never turns into a burst at full simulation speed (3-5x
+here) for the subscribers (the stress node reports bursts above 3x): a stall of S is made up
+within S / 1.5."""
 
 
 class SimNode:
