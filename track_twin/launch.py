@@ -6,19 +6,24 @@ first sample:
 
 1. recorder (if ``--record``) and stress node start;
 2. the launcher (itself a small rclpy node) waits until the stress node's ``/track/link_stress``
-   publisher has matched the recorder (the stress node reports its matched count on /diagnostics)
-   and both subscribe to the state topics;
+   publisher has matched the launcher and the recorder (the stress node reports its matched count
+   on /diagnostics; started with ``--wait-subscribers``, it subscribes to the state topics only
+   then, also when it is restarted) and both subscribe to the state topics;
 3. the simulation node starts with ``--wait-subscribers N`` and publishes nothing until N
    subscriptions matched each state topic.
 
 Stopping (``--duration`` reached, Ctrl-C, SIGTERM, or a node failure) goes the other way: the
 simulation stops first, the launcher waits until the stress node has answered the last published
-step (drain: both nodes report their last step on /diagnostics, so the launcher subscribes to
-nothing at the sample rate), then SIGINTs the stress node and finally the recorder, which
-finalises the bag. A
+step (drain), then SIGINTs the stress node and finally the recorder, which finalises the bag. A
 child that does not exit within ``launcher.shutdown_timeout`` gets SIGTERM, then SIGKILL. Children
 run in their own sessions (a terminal's Ctrl-C reaches only the launcher, which keeps the order)
 and die with the launcher if it is killed (PR_SET_PDEATHSIG).
+
+``--restart on-failure`` restarts a stress node or recorder that died (up to
+``launcher.max_restarts`` times each); a restarted stress node starts its filters again (warm-up),
+a restarted recorder records into ``<bag>.restart<n>`` beside the first bag (the bag of the one that
+died is left unfinalised for ``track-twin bag repair``); messages published while it was down are
+not in either. The simulation is never restarted (its exit ends the run).
 
 Exit codes: 0 clean run; 2 configuration error; 3 the simulation diverged; 4 discovery timeout;
 5 a node failed and was not (or no longer) restarted; 6 the run completed after restarting a
@@ -37,6 +42,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from track_twin.bag.cdr import header_step
 from track_twin.nodeutil import EXIT_CONFIG, EXIT_DISCOVERY, EXIT_DIVERGED, EXIT_OK
 
 EXIT_NODE_FAILED, EXIT_RESTARTED = 5, 6
@@ -57,12 +63,14 @@ class Child:
     restarts: int = 0
     expected_exit: bool = False
     lines: list[str] = field(default_factory=list)
+    pump: threading.Thread | None = None
 
     def start(self, quiet: bool) -> None:
         self.expected_exit = False
         self.proc = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      bufsize=1, start_new_session=True, preexec_fn=_die_with_parent)
-        threading.Thread(target=self._pump, args=(self.proc, quiet), daemon=True).start()
+        self.pump = threading.Thread(target=self._pump, args=(self.proc, quiet), daemon=True)
+        self.pump.start()
         print(f"[launcher] started {self.name} (pid {self.proc.pid})", flush=True)
 
     def _pump(self, proc: subprocess.Popen, quiet: bool) -> None:
@@ -100,7 +108,7 @@ def describe_exit(code: int | None) -> str:
         return "not started"
     if code < 0:
         return f"killed by {signal.Signals(-code).name}"
-    return {0: "exited cleanly", 2: "config error", 3: "simulation diverged",
+    return {0: "exited cleanly", 2: "config error", 3: "diverged",
             4: "discovery timeout"}.get(code, f"exit code {code}")
 
 
@@ -126,44 +134,83 @@ class Launcher:
             ros += ["-p", f"real_time_factor:={float(real_time_factor)}"]
         n_subs = 1 + (1 if self.record else 0)
         self.children: dict[str, Child] = {}
+        self.bags: list[Path] = []
         if self.record:
             spec = self.cfg.recorder.topics.strip()
-            topics = [] if spec == "all" else ["--topics", *(t.strip() for t in spec.split(","))]
-            self.children["record"] = Child("record", [py, "-m", "track_twin.record", "-o", str(self.record),
-                                                       *topics])
-        self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base])
+            self._record_topics = [] if spec == "all" else ["--topics", *(t.strip() for t in spec.split(","))]
+            self.bags.append(self.record)
+            self.children["record"] = Child("record", self._record_argv(self.record))
+        # the stress node subscribes to the states only once the launcher (and the recorder) matched
+        # its output, so no stress goes unrecorded, also after a restart (--restart on-failure)
+        self.children["stress"] = Child("stress", [py, "-m", "track_fe.node", *base, "--wait-subscribers", str(n_subs),
+                                                   "--wait-timeout", str(self.cfg.launcher.discovery_timeout)])
         self.children["sim"] = Child("sim", [py, "-m", "track_sim.node", *base, "--wait-subscribers", str(n_subs),
                                              "--wait-others", "1" if self.record else "0",
                                              "--wait-timeout", str(self.cfg.launcher.discovery_timeout),
                                              *(extra_sim_args or []), *ros])
         self.last_state_step = -1
         self.last_stress_step = -1
+        self.last_stress_wall = 0.0
         self.stress_matched = 0
         self.sim_status = ""
         self._stop = threading.Event()
+
+    def _record_argv(self, bag: Path) -> list[str]:
+        return [sys.executable, "-m", "track_twin.record", "-o", str(bag), *self._record_topics]
+
+    def _continuation_bag(self, n: int) -> Path:
+        """A restarted recorder cannot reopen the bag its predecessor left (unfinalised): it records
+        into ``<bag>.restart<n>`` beside it."""
+        return self.record.with_name(f"{self.record.name}.restart{n}")
 
     # ---- the launcher's own small node ----------------------------------------------------------
     def _start_node(self):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
 
-        from track_twin.topics import qos_profile
+        from track_twin.topics import message_class, qos_profile, topic
 
         self._ctx = rclpy.Context()
         rclpy.init(context=self._ctx, args=["track-twin-up"])
         self.node = rclpy.create_node("track_twin_launcher", context=self._ctx, start_parameter_services=False)
+        # the two full-rate streams are only polled for their last step (a few times a second, on a
+        # node no executor spins): a callback per message cost the launcher ~0.3 of a core at 500 Hz
+        self._poll_node = rclpy.create_node("track_twin_launcher_steps", context=self._ctx,
+                                            start_parameter_services=False)
+        self._steps = []
+        for name, attr in (("/track/body_states", "last_state_step"), ("/track/link_stress", "last_stress_step")):
+            t = topic(name)
+            qos = qos_profile(t)
+            qos.depth = 10  # only the newest step matters (reliable still; the writers keep their history)
+            sub = self._poll_node.create_subscription(message_class(t.type_name), name, lambda _: None, qos,
+                                                      raw=True)
+            self._steps.append((sub, attr))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos_profile("/diagnostics"))
         from rclpy.executors import SingleThreadedExecutor
 
         self._ex = SingleThreadedExecutor(context=self._ctx)
         self._ex.add_node(self.node)
 
+    def _spin_once(self, timeout: float) -> None:
+        self._ex.spin_once(timeout_sec=timeout)
+        self._poll_steps()
+
+    def _poll_steps(self) -> None:
+        for sub, attr in self._steps:
+            last = None
+            while True:
+                got = sub.handle.take_message(sub.msg_type, True)
+                if got is None:
+                    break
+                last = got[0]
+            if last is not None:
+                setattr(self, attr, header_step(last))
+                if attr == "last_stress_step":
+                    self.last_stress_wall = time.monotonic()
+
     def _on_diag(self, msg) -> None:
         for st in msg.status:
             vals = {kv.key: kv.value for kv in st.values}
-            if "last_step" in vals and st.name.startswith(("track_sim_node:", "track_stress_node:")):
-                attr = "last_state_step" if st.name.startswith("track_sim_node:") else "last_stress_step"
-                setattr(self, attr, max(getattr(self, attr), int(vals["last_step"])))
             if st.name.startswith("track_stress_node: publisher"):
                 self.stress_matched = int(vals.get("matched_subscribers", "0"))
             elif st.name.startswith("track_sim_node: pace") or st.name.startswith("track_sim_node: simulation"):
@@ -173,7 +220,7 @@ class Launcher:
     def _spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self._ex.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+            self._spin_once(min(0.05, max(0.0, end - time.monotonic())))
 
     def _wait(self, what: str, pred, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
@@ -186,7 +233,7 @@ class Launcher:
             if time.monotonic() > deadline:
                 print(f"[launcher] timeout after {timeout:g} s waiting for {what}", flush=True)
                 return False
-            self._ex.spin_once(timeout_sec=0.05)
+            self._spin_once(0.05)
         return True
 
     def _subscribers(self, topic_name: str, node_name: str) -> int:
@@ -206,6 +253,7 @@ class Launcher:
             for s, h in old.items():
                 signal.signal(s, h)
             self.node.destroy_node()
+            self._poll_node.destroy_node()
             self._ctx.try_shutdown()
         return code
 
@@ -219,10 +267,10 @@ class Launcher:
         if rec:
             rec.start(self.quiet)
         stress.start(self.quiet)
-        need = 1 if rec else 0
+        need = 2 if rec else 1  # the launcher's own subscription and the recorder's
         ok = self._wait("the stress node and recorder to subscribe and match", lambda: (
             self._subscribers("/track/body_states", "track_stress_node") >= 1
-            and (rec is None or self.node.count_subscribers("/track/link_stress") >= 1)
+            and (rec is None or self.node.count_subscribers("/track/link_stress") >= 2)
             and self.stress_matched >= need), timeout)
         if not ok:
             return self._shutdown(self._failure_code(EXIT_DISCOVERY))
@@ -230,7 +278,7 @@ class Launcher:
         sim.start(self.quiet)
         last_print = time.monotonic()
         while True:
-            self._ex.spin_once(timeout_sec=0.05)
+            self._spin_once(0.05)
             if self._stop.is_set():
                 self._log("stop requested")
                 return self._shutdown(EXIT_OK)
@@ -247,6 +295,12 @@ class Launcher:
                     if self.restart == "on-failure" and c.restarts < self.cfg.launcher.max_restarts:
                         c.restarts += 1
                         self._log(f"restarting {c.name} ({c.restarts}/{self.cfg.launcher.max_restarts})")
+                        if c is rec:
+                            bag = self._continuation_bag(c.restarts)
+                            self._log(f"the recorder continues in {bag}; {self.bags[-1]} was left unfinalised "
+                                      f"(track-twin bag repair {self.bags[-1]} recovers its complete chunks)")
+                            self.bags.append(bag)
+                            c.argv = self._record_argv(bag)
                         c.start(self.quiet)
                     else:
                         return self._shutdown(EXIT_NODE_FAILED)
@@ -282,10 +336,18 @@ class Launcher:
                 self._log(f"recorder {describe_exit(rc)}")
                 code = code or EXIT_NODE_FAILED
         for c in self.children.values():
-            if c.proc is not None and c.proc.returncode not in (0, None) and not c.expected_exit and code == 0:
-                code = EXIT_NODE_FAILED
+            if c.proc is not None and c.proc.returncode not in (0, None) and not c.expected_exit:
+                if code == 0:
+                    code = EXIT_NODE_FAILED
+                if self.quiet:  # its output was not echoed: show why it failed (a config error's line)
+                    if c.pump is not None:
+                        c.pump.join(timeout=2.0)
+                    for line in [x for x in c.lines if x.strip()][-3:]:
+                        print(f"[{c.name}] {line}", flush=True)
         if self.record:
             self._log(f"bag: {self.record}")
+            for i, bag in enumerate(self.bags[1:], 1):
+                self._log(f"bag after recorder restart {i}: {bag}")
         return code
 
 
