@@ -202,3 +202,59 @@ def test_flush_interval_zero_bounds_the_loss_to_nothing(tmp_path):
     w.abandon()
     with BagReader(path) as r:
         assert len(list(r.messages())) == 10
+
+
+def test_split_bag_rolls_files_and_reads_as_one(tmp_path):
+    """max_file_bytes: several complete files (natural order past _9), metadata.yaml lists them
+    all, rosbags reads the bag strictly as one, BagReader in order, nothing lost."""
+    path = tmp_path / "split"
+    written = []
+    with BagWriter(path, chunk_size=16 * 1024, max_file_bytes=48 * 1024) as w:
+        for spec in SUITE_TOPICS.values():
+            w.add_topic(spec.name, spec.type_name, qos_profiles=[spec.qos])
+        for step in range(160):
+            for k, topic in enumerate(("/track/body_states", "/track/link_stress", "/clock")):
+                raw = encode(sample(topic, step))
+                t = T0 + step * 1_000_000 + k
+                w.write(topic, raw, t)
+                written.append((topic, t, raw))
+    files = sorted(p.name for p in path.glob("*.mcap"))
+    assert len(files) > 10, files  # _10 and beyond: the order must be natural, not lexicographic
+    meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    listed = meta["relative_file_paths"]
+    assert listed == [f"split_{i}.mcap" for i in range(len(files))]
+    assert sum(f["message_count"] for f in meta["files"]) == len(written) == meta["message_count"]
+    for name in listed:  # each file complete on its own: every channel, a summary
+        with open(path / name, "rb") as f:
+            summary = make_reader(f).get_summary()
+        assert summary is not None and len(summary.channels) == len(SUITE_TOPICS)
+    with BagReader(path, strict=True) as r:
+        got = [(m.topic, m.log_time, m.raw) for m in r.messages()]
+    assert got == written
+    with AnyReader([path]) as r:
+        assert sum(1 for _ in r.messages()) == len(written)
+
+
+def test_crash_of_a_split_bag_loses_at_most_the_open_chunk(tmp_path):
+    """A SIGKILL while writing file n: files 0..n-1 are complete and listed, file n is found
+    although unlisted, and repair recovers everything but the open chunk."""
+    path = tmp_path / "splitcrash"
+    raw = encode(sample("/track/body_states", 1))
+    w = BagWriter(path, chunk_size=16 * 1024, max_file_bytes=40 * 1024).open()
+    w.add_topic("/track/body_states", "track_msgs/msg/BodyStates")
+    for i in range(300):
+        w.write("/track/body_states", raw, T0 + i)
+    w.flush()
+    n_flushed = w.message_count
+    for i in range(300, 305):
+        w.write("/track/body_states", raw, T0 + i)
+    w.abandon()
+    files = list(path.glob("*.mcap"))
+    assert len(files) >= 3
+    with BagReader(path) as r:
+        salvaged = len(list(r.messages()))
+    assert n_flushed <= salvaged <= 305  # the 5 late messages may have completed another chunk
+    rep = repair(path)
+    assert rep.messages_recovered == salvaged
+    with AnyReader([path]) as r:
+        assert sum(1 for _ in r.messages()) == salvaged

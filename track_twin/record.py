@@ -232,6 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-a", "--all", action="store_true", help="record every topic that appears")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     p.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, help="bytes per chunk (default 1 MiB)")
+    p.add_argument("-b", "--max-bag-size", type=int, default=512 * 1024 * 1024,
+                   help="split the bag into files of about this many bytes (default 512 MiB, ~1 min at the "
+                   "suite's full rate; bounds the writer's memory); 0 = one file")
     p.add_argument("--flush-interval", type=float, default=1.0,
                    help="write an open chunk after this many seconds (bounds a crash's loss; default 1)")
     p.add_argument("--depth", type=int, default=1000, help="subscription history depth (default 1000)")
@@ -249,7 +252,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     try:
-        writer = BagWriter(out, chunk_size=args.chunk_size, flush_interval=args.flush_interval).open()
+        writer = BagWriter(out, chunk_size=args.chunk_size, flush_interval=args.flush_interval,
+                           max_file_bytes=args.max_bag_size or None).open()
     except BagError as e:
         print(f"track-record: {e}", file=sys.stderr)
         return 2

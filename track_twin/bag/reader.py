@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import mmap
 import os
+import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,8 +70,16 @@ class _File:
     uncounted_chunks: int = 0
 
 
+def _file_order(p: Path) -> tuple:
+    """Natural order of a split bag's files: ``BAG_2.mcap`` before ``BAG_10.mcap``."""
+    m = re.search(r"_(\d+)\.mcap$", p.name)
+    return (p.name[: m.start()] if m else p.stem, int(m.group(1)) if m else -1, p.name)
+
+
 def find_mcap_files(path: Path) -> list[Path]:
-    """The storage files of a bag path: itself if a file, else from metadata.yaml or ``*.mcap``."""
+    """The storage files of a bag path: itself if a file, else those metadata.yaml lists (in its
+    order) followed by any other ``*.mcap`` in the directory (a crash leaves the file being
+    written unlisted), in natural order."""
     if not path.exists():
         raise BagNotFoundError(f"{path}: no such bag (neither a directory nor a file)")
     if path.is_file():
@@ -83,8 +92,8 @@ def find_mcap_files(path: Path) -> list[Path]:
             files = [f for f in files if f.is_file()]
         except BagError:
             files = []
-    if not files:
-        files = sorted(p for p in path.glob("*.mcap") if p.is_file())
+    listed = set(files)
+    files += sorted((p for p in path.glob("*.mcap") if p.is_file() and p not in listed), key=_file_order)
     if not files:
         raise BagNotFoundError(f"{path}: no .mcap file in this bag directory")
     return files

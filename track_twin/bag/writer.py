@@ -8,6 +8,13 @@ in zstd chunks with CRCs and message indexes; on close a ``rosbag2`` metadata re
 (``serialized_metadata``), the summary (schemas, channels, statistics, chunk and metadata indexes,
 summary offsets) and the footer; then ``metadata.yaml`` (version 9).
 
+Splitting: with ``max_file_bytes`` the bag rolls over to ``BAG_1.mcap``, ``BAG_2.mcap`` ... when a
+file passes that size (at a chunk boundary), each file complete on its own (every schema and
+channel, its own summary and ``rosbag2`` record), as rosbag2's ``--max-bag-size`` does. That also
+bounds the writer's memory: the mcap writer keeps an index entry per chunk until its file is
+finished (~1.5 KB per chunk: +0.8 MB/min at the suite's 1 kHz load), so a long recording would
+otherwise grow without limit. ``metadata.yaml`` is rewritten at every roll, listing the files so far.
+
 Crash safety: the file is unbuffered and the mcap writer emits each chunk (and its message indexes)
 with single writes, so a SIGKILL leaves every finished chunk on disk; :func:`track_twin.bag.repair`
 turns such a file into a finalised one. ``flush_interval`` bounds how long a message may sit in the
@@ -96,15 +103,24 @@ class BagWriter:
             full; None: only when full (and on :meth:`flush` / close).
         overwrite: replace an existing bag directory (removed first).
         custom_data: string key/values for rosbag2's ``custom_data``.
-        file_name: name of the ``.mcap`` inside the directory (default ``<dir name>_0.mcap``).
+        file_name: name of the first ``.mcap`` inside the directory (default ``<dir name>_0.mcap``;
+            later files of a split bag replace a trailing ``_0`` with ``_1``, ``_2`` ...).
+        max_file_bytes: start a new file once the current one is this large (None: never split).
 
     Thread safe (one lock); the recorder writes from its executor thread.
     """
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = DEFAULT_CHUNK_SIZE,
                  flush_interval: float | None = None, overwrite: bool = False,
-                 custom_data: Mapping[str, str] | None = None, file_name: str | None = None) -> None:
+                 custom_data: Mapping[str, str] | None = None, file_name: str | None = None,
+                 max_file_bytes: int | None = None) -> None:
         self.path, self.mcap_path = bag_paths(path, file_name)
+        if max_file_bytes is not None and max_file_bytes < 2 * max(chunk_size, 1024):
+            raise BagWriteError(f"max_file_bytes {max_file_bytes} is below two chunks ({2 * chunk_size} bytes)")
+        self._max_file_bytes = max_file_bytes
+        self._first_name = self.mcap_path.name
+        self._done_files: list[tuple[str, int, int, int]] = []   # finished files of a split bag
+        self._defs: dict[str, tuple[str, str, bytes, dict]] = {}  # topic -> what registers its channel
         if chunk_size < 1024:
             raise BagWriteError(f"chunk_size {chunk_size} is below 1024 bytes")
         self._chunk_size = int(chunk_size)
@@ -121,6 +137,7 @@ class BagWriter:
         self._start = 0
         self._end = 0
         self._count = 0
+        self._file_start = self._file_end = self._file_count = 0
         self._chunk_opened = time.monotonic()
         self._pending = 0
 
@@ -138,6 +155,22 @@ class BagWriter:
                 shutil.rmtree(self.path)
         try:
             self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise BagWriteError(f"{self.path}: cannot create the bag ({e.strerror or e})") from None
+        self._start_file()
+        return self
+
+    def _file_name(self, index: int) -> str:
+        if index == 0:
+            return self._first_name
+        stem = self._first_name[:-len(".mcap")] if self._first_name.endswith(".mcap") else self._first_name
+        stem = stem[:-2] if stem.endswith("_0") else stem
+        return f"{stem}_{index}.mcap"
+
+    def _start_file(self) -> None:
+        """Open the next storage file and register every known schema and channel in it."""
+        self.mcap_path = self.path / self._file_name(len(self._done_files))
+        try:
             self._sink = _Sink(self.mcap_path)
         except OSError as e:
             raise BagWriteError(f"{self.path}: cannot create the bag ({e.strerror or e})") from None
@@ -146,8 +179,36 @@ class BagWriter:
                               use_chunking=True, use_statistics=True, use_summary_offsets=True,
                               enable_crcs=True)
         self._guard(self._writer.start, "ros2", _library())
+        self._schemas, self._channels = {}, {}
+        for topic, (type_name, encoding, data, metadata) in self._defs.items():
+            self._add_channel(topic, type_name, encoding, data, metadata)
+        self._file_start = self._file_end = self._file_count = 0
         self._chunk_opened = time.monotonic()
-        return self
+
+    def _finish_file(self) -> None:
+        """rosbag2 record, summary and footer of the current file; caller holds the lock."""
+        w = self._require_open()
+        self._guard(w.add_metadata, "rosbag2", {"serialized_metadata": dump_info(self.info()),
+                                                "ROS_DISTRO": ROS_DISTRO})
+        self._guard(w.finish)
+        assert self._sink is not None
+        try:
+            self._sink.close()
+        except OSError as e:
+            raise BagWriteError(f"{self.mcap_path}: cannot close ({e.strerror or e})") from None
+
+    def _roll(self) -> None:
+        """Finish the current file and go on in the next one (caller holds the lock)."""
+        self._finish_file()
+        self._done_files.append(self._current_file())
+        self._start_file()
+        try:
+            write_metadata_yaml(self.path, self.info())
+        except OSError as e:
+            raise BagWriteError(f"{self.path}: cannot write metadata.yaml ({e.strerror or e})") from None
+
+    def _current_file(self) -> tuple[str, int, int, int]:
+        return (self.mcap_path.name, self._file_start, max(0, self._file_end - self._file_start), self._file_count)
 
     def __enter__(self) -> BagWriter:
         return self.open() if self._writer is None else self
@@ -212,7 +273,9 @@ class BagWriter:
 
     def _add_channel(self, topic: str, type_name: str, schema_encoding: str, schema_data: bytes,
                      metadata: Mapping[str, str]) -> None:
-        """Register schema (once per type) and channel; caller holds the lock."""
+        """Register schema (once per type) and channel in the current file, and remember them
+        for the next file of a split bag; caller holds the lock."""
+        self._defs[topic] = (type_name, schema_encoding, schema_data, dict(metadata))
         w = self._require_open()
         sid = self._schemas.get(type_name)
         if sid is None:
@@ -255,11 +318,19 @@ class BagWriter:
                 self._start = int(log_time_ns)
             if log_time_ns > self._end:
                 self._end = int(log_time_ns)
+            if self._file_count == 0 or log_time_ns < self._file_start:
+                self._file_start = int(log_time_ns)
+            self._file_end = max(self._file_end, int(log_time_ns))
             self._count += 1
+            self._file_count += 1
             self._pending += 1
             self._topics[topic].message_count += 1
             if self._flush_interval is not None and time.monotonic() - self._chunk_opened >= self._flush_interval:
                 self._flush_locked()
+            if self._max_file_bytes is not None and self._sink is not None \
+                    and self._sink.tell() >= self._max_file_bytes:
+                self._flush_locked()
+                self._roll()
 
     def flush(self) -> None:
         """Write the open chunk now (a crash after this loses nothing written before it)."""
@@ -282,7 +353,7 @@ class BagWriter:
     # -- closing ------------------------------------------------------------------------------
     def info(self) -> dict[str, Any]:
         """The rosbag2 ``rosbag2_bagfile_information`` of what has been written so far."""
-        files = [(self.mcap_path.name, self._start, max(0, self._end - self._start), self._count)]
+        files = [*self._done_files, self._current_file()]
         return bag_info(list(self._topics.values()), files, custom_data=self._custom)
 
     def close(self) -> dict[str, Any]:
@@ -297,15 +368,8 @@ class BagWriter:
                 self._closed = True
                 return self.info()
             info = self.info()
-            w = self._writer
-            self._guard(w.add_metadata, "rosbag2", {"serialized_metadata": dump_info(info), "ROS_DISTRO": ROS_DISTRO})
-            self._guard(w.finish)
+            self._finish_file()
             self._closed = True
-            assert self._sink is not None
-            try:
-                self._sink.close()
-            except OSError as e:
-                raise BagWriteError(f"{self.mcap_path}: cannot close ({e.strerror or e})") from None
             try:
                 write_metadata_yaml(self.path, info)
             except OSError as e:
