@@ -65,11 +65,16 @@ def test_command_pause_resume_reset(node, config_dir):
     r_pitch = vcfg.sprocket.pitch_diameter / 2
     acc = vcfg.drive.max_acceleration
     watch = BodyWatch(node)
+    # subscribe to the other two state topics as well, so the node's --wait-subscribers 1 holds its
+    # first sample until we listen: the first message we get is the settled state (x0 below)
+    extra = [node.create_subscription(message_class(f"track_msgs/msg/{t}"), name, lambda m: None, qos_profile(name))
+             for t, name in (("ContactForces", "/track/contacts"), ("JointForces", "/track/joint_forces"))]
     cmd = node.create_publisher(Float64, "/track/cmd_sprocket_speed", qos_profile("/track/cmd_sprocket_speed"))
-    with Proc("-m", "track_sim.node", "--ros-args", "-p", "real_time_factor:=3.0",
+    with Proc("-m", "track_sim.node", "--wait-subscribers", "1", "--ros-args", "-p", "real_time_factor:=3.0",
               "-p", "markers_rate_hz:=0.0") as sim:
         procs = (sim,)
         spin_until(node, lambda: len(watch.msgs) > 10, 180.0, "first body states", procs)
+        assert watch.msgs[0].step == 5, "the first sample after settling"
         spin_until(node, lambda: cmd.get_subscription_count() >= 1, 30.0, "command subscription", procs)
         # rate: consecutive samples 1/500 s and 5 steps apart
         a, b = watch.msgs[-2], watch.msgs[-1]
@@ -127,5 +132,6 @@ def test_command_pause_resume_reset(node, config_dir):
         assert abs(watch.chassis("vx")) < 0.2
         steps = [m.step for m in watch.msgs[-30:]]
         assert all(s2 > s1 for s1, s2 in zip(steps, steps[1:]))
-        node.destroy_subscription(watch.sub)
+        for sub in (watch.sub, *extra):
+            node.destroy_subscription(sub)
         node.destroy_publisher(cmd)
