@@ -6,8 +6,9 @@
   simulates one (``track-twin simulate --duration 8``, link 13's full cycle) unless ``--bag`` is
   given, then builds the report ``--repeat`` times and prints every stage's wall time.
 * ``--sampling-study``: is the report's "static = dynamic" finding an artefact of the bag's
-  500 Hz sampling? Runs the simulator for the same 8 s and the estimator for link 13 at the full
-  integration rate (every step, 2.5 kHz) and at the suite's publish rate (every 5th step), and
+  sampling? Runs the simulator for the same 8 s and the estimator for link 13 at the full
+  integration rate (every step, 2.5 kHz), at 500 Hz and at the suite's publish rate, 250 Hz
+  (every 5th and 10th step), and
   prints, for the monitored points of link 13, the peak dynamic and static von Mises over the run
   and the largest |dynamic - static| relative to the peak at each rate.
 """
@@ -64,7 +65,7 @@ def sampling_study(duration: float) -> None:
     link = LinkModel.from_yaml(REPO / "config" / "link_fe.yaml")
     sim = Simulator(veh)
     g = float(veh.cfg.simulation.gravity)
-    strides = (1, 5)
+    strides = (1, 5, 10)
     est = {s: StressEstimator(link, links=[13], dt=s * sim.dt, gravity=g, step_dt=sim.dt) for s in strides}
     out = {s: {"dyn": [], "st": [], "warm": []} for s in strides}
     sim.settle()

@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/bench_soak.py [--duration 600] [--window 60] [--json OUT] [--keep DIR]
 
-Runs ``track-twin up --duration D --record BAG`` (the shipped config/suite.yaml: 500 Hz, real-time
+Runs ``track-twin up --duration D --record BAG`` (the shipped config/suite.yaml: its publish rate, real-time
 factor 1, every link monitored) and watches it from this process:
 
 * **backlog**: the end-to-end stress latency of every instant, from the DDS source timestamp of its
@@ -49,6 +49,17 @@ RELIABLE_SIM_TOPICS = ("/clock", "/track/body_states", "/track/contacts", "/trac
 STEPPED = ("/track/body_states", "/track/contacts", "/track/joint_forces", "/track/link_stress")
 PROCS = ("launcher", "sim", "stress", "record")
 MEMORY_LIMIT = 0.05
+
+
+def shipped_rate() -> tuple[float, int]:
+    """(publish rate in samples/s, integration steps per sample) of the shipped configuration."""
+    from track_sim.config import load_vehicle_config
+    from track_twin.params import load_suite_params, resolve_config_path
+
+    cfg, _ = load_suite_params()
+    vcfg, _ = load_vehicle_config(resolve_config_path(cfg.sim_node.vehicle_config))
+    rate = float(cfg.sim_node.publish_rate_hz)
+    return rate, round(1.0 / (rate * vcfg.simulation.dt))
 
 
 def rss_kb(pid: int) -> int | None:
@@ -239,7 +250,8 @@ def summarise(duration, window, code, lines, watch, mem, cpu, b, t_start, bag, l
     fin = watch.sim_finished or {}
     published = int(fin.get("published", -1))
     res["published"] = published
-    expected = np.arange(1, published + 1, dtype=np.int64) * 5
+    res["rate_hz"], every = shipped_rate()
+    expected = np.arange(1, published + 1, dtype=np.int64) * every
     lost, dup = {}, {}
     for t in (*RELIABLE_SIM_TOPICS, "/track/link_stress"):
         lost[t] = published - b["counts"].get(t, 0)       # by count (the bag's statistics)
@@ -318,7 +330,8 @@ def summarise(duration, window, code, lines, watch, mem, cpu, b, t_start, bag, l
 
 
 def format_table(res: dict) -> str:
-    out = [f"soak: {res['duration_s']:g} s paced at real time (500 Hz, all 42 links), machine: {res['machine']}",
+    out = [f"soak: {res['duration_s']:g} s paced at real time ({res['rate_hz']:g} Hz, all 42 links), "
+           f"machine: {res['machine']}",
            f"published instants: {res['published']}, launcher exit {res['launcher_exit']}, "
            f"bag {res['bag']['bytes'] / 1e9:.2f} GB",
            "",

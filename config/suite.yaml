@@ -5,7 +5,7 @@
 
 sim_node:
   vehicle_config: {value: vehicle.yaml, unit: "-", source: "assumed: the embedded default vehicle"}
-  publish_rate_hz: {value: 500.0, unit: Hz, source: "assumed: every 5th step at dt 4e-4 s; to be set by the live-path accuracy study (bench/)"}
+  publish_rate_hz: {value: 250.0, unit: Hz, source: "measured (bench/bench_suite.py accuracy, bench/bench_soak.py): every 10th step at dt 4e-4 s; peak von Mises of link 13 -1.46 % off the every-step result at 250 and at 500 Hz (125 Hz: -4.9 %, over the 3 % bound), and at 500 Hz the live suite saturated the 2 cores (state->stress p99 15-190 ms) where at 250 Hz it keeps p99 at 3-4 ms"}
   real_time_factor: {value: 1.0, unit: "-", source: "assumed: a digital twin runs beside other ROS tools at wall-clock pace"}
   duration: {value: 0.0, unit: s, source: "assumed: run until stopped"}
   markers_rate_hz: {value: 10.0, unit: Hz, source: "assumed: enough for a viewer, cheap"}

@@ -17,7 +17,7 @@ import sys
 
 import pytest
 import yaml
-from helpers.procs import level_of
+from helpers.procs import level_of, shipped_every
 
 from track_twin.bag import BagReader
 from track_twin.bag.cdr import header_step
@@ -26,6 +26,7 @@ pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 MAX_SPEED = 1.0
 ERROR = 2
+EVERY = shipped_every()
 
 
 def diverging_params(tmp_path, config_dir):
@@ -76,7 +77,7 @@ def test_divergence_gives_error_diagnostic_exit_3_and_a_finalised_bag(tmp_path, 
     steps = {t: sorted(header_step(m.raw) for m in reader.messages([t]))
              for t in ("/track/body_states", "/track/contacts", "/track/joint_forces", "/track/link_stress")}
     body = steps["/track/body_states"]
-    assert body[0] == 5 and all(b - a == 5 for a, b in zip(body, body[1:])), "a gap in the recorded states"
+    assert body[0] == EVERY and all(b - a == EVERY for a, b in zip(body, body[1:])), "a gap in the recorded states"
     assert 1.0 < body[-1] * 4e-4 < 2.0, body[-1]
     assert steps["/track/contacts"] == body and steps["/track/joint_forces"] == body
     assert steps["/track/link_stress"] == body, "the stress node did not answer every published instant"

@@ -3,7 +3,7 @@
 One ``track-stress-node`` process serves the module. Each case publishes a short clean stretch of
 real instants (from a ``track-twin simulate`` bag), renumbered to start far after the previous
 case (so the node's filters restart and the case is independent of the ones before), with one
-fault injected in the middle, paced at the nominal 500 instants/s (the burst case at 10x). For
+fault injected in the middle, paced at the nominal rate (the shipped publish_rate_hz) (the burst case at 10x). For
 each case the test checks that
 
 * the fault is detected, counted (``count_<kind>`` of ``track_stress_node: fault <kind>`` on
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 import rclpy
-from helpers.procs import Proc, instants_of, level_of, reference_estimator, spin_until, values_of
+from helpers.procs import Proc, instants_of, level_of, reference_estimator, shipped_rate, spin_until, values_of
 from rclpy.serialization import deserialize_message, serialize_message
 
 from track_twin.convert import array_fields, to_columns
@@ -35,7 +35,7 @@ from track_twin.topics import STATE_TOPICS, message_class, qos_profile, topic
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
-RATE = 500.0
+RATE = shipped_rate()
 N_INSTANTS = 24          # per case
 AT = 12                  # index of the faulty instant in the case
 BODY, CONTACT, JOINT = STATE_TOPICS
@@ -152,7 +152,7 @@ CASES = [
     Case("duplicate-instant", "duplicate", delta=3, names=("duplicate",), order=_dup_instant),
     Case("duplicate-message", "duplicate", delta=1, names=("duplicate",), order=_dup_message),
     Case("rewind-publisher_restarted", "rewind", names=("went back",), rewind=True),
-    Case("burst-10x", "burst", names=("burst", "nominal 500"), rate_factor=10.0, n=400),
+    Case("burst-10x", "burst", names=("burst", f"nominal {RATE:.0f}"), rate_factor=10.0, n=400),
 ]
 
 
@@ -314,11 +314,11 @@ def reference_estimator_like(template):
 def rig(tmp_path_factory, config_dir):
     tmp = tmp_path_factory.mktemp("faults")
     bag = tmp / "batch"
-    r = subprocess.run([sys.executable, "-m", "track_twin.cli", "simulate", "--duration", "1.0", "--out", str(bag),
+    r = subprocess.run([sys.executable, "-m", "track_twin.cli", "simulate", "--duration", "2.0", "--out", str(bag),
                         "--quiet"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     instants = instants_of(bag)
-    assert len(instants) >= 450
+    assert len(instants) >= 0.9 * 2.0 * RATE and len(instants) > max(c.n for c in CASES)
     params = tmp / "suite.yaml"  # faster diagnostics, so each case is seen within a fraction of a second
     text = (config_dir / "suite.yaml").read_text()
     params.write_text(text.replace("period: {value: 1.0,", "period: {value: 0.2,"))

@@ -27,7 +27,7 @@ import threading
 import numpy as np
 import pytest
 import rclpy
-from helpers.procs import Proc, reference_estimator, spin_until, values_of
+from helpers.procs import Proc, reference_estimator, shipped_every, shipped_rate, spin_until, values_of
 
 from track_twin.bag import BagReader
 from track_twin.bag.cdr import header_step
@@ -35,6 +35,7 @@ from track_twin.topics import STATE_TOPICS, message_class, qos_profile, topic
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
+RATE, EVERY = shipped_rate(), shipped_every()
 STRESS_FIELDS = ("von_mises", "sxx", "syy", "sxy", "s1", "s3", "tau_max")
 
 
@@ -52,7 +53,8 @@ def test_late_joiner_starts_from_rest_and_flags_its_warmup(node):
 
     ref = reference_estimator()
     warmup = ref.warmup_steps
-    assert warmup == 50  # documented: 0.1 s at 500 Hz with the shipped link_fe.yaml (estimator.warmup_*)
+    # documented: 0.1 s with the shipped link_fe.yaml (estimator.warmup_*), at the shipped publish rate
+    assert warmup == round(0.1 * RATE)
     raw: dict[str, dict[int, bytes]] = {t: {} for t in STATE_TOPICS}
     for t in STATE_TOPICS:
         node.create_subscription(message_class(topic(t).type_name), t,
@@ -76,7 +78,7 @@ def test_late_joiner_starts_from_rest_and_flags_its_warmup(node):
                 "the stress node's filter status", (sim, stress))
     steps = [int(m.step) for m in out]
     assert steps[0] > step_at_start, "the stress node saw the stream only from when it joined"
-    assert all(b - a == 5 for a, b in zip(steps, steps[1:])), "no instant lost after joining"
+    assert all(b - a == EVERY for a, b in zip(steps, steps[1:])), "no instant lost after joining"
     flags = [bool(m.warmup) for m in out]
     assert flags == [True] * warmup + [False] * (len(out) - warmup), flags[: warmup + 5]
     assert values_of(diag["track_stress_node: filter"])["warmup_steps"] == str(warmup)
@@ -136,11 +138,11 @@ def test_restart_on_failure_restarts_a_killed_stress_node_and_says_so(node, tmp_
     r = BagReader(bag, strict=True)
     assert r.finalised and not r.problems
     body = sorted(header_step(m.raw) for m in r.messages(["/track/body_states"]))
-    assert body[0] == 5 and all(b - a == 5 for a, b in zip(body, body[1:])), "a hole in the recorded states"
+    assert body[0] == EVERY and all(b - a == EVERY for a, b in zip(body, body[1:])), "a hole in the recorded states"
     assert body[-1] == 10.0 / 4e-4, body[-1]  # the run went on to its end
     stress = sorted((int(m.step), bool(m.warmup)) for _, _, m in r.decoded(["/track/link_stress"]))
     steps = [s for s, _ in stress]
-    holes = [(a, b) for a, b in zip(steps, steps[1:]) if b - a != 5]
+    holes = [(a, b) for a, b in zip(steps, steps[1:]) if b - a != EVERY]
     assert holes, "no outage in the stresses: the kill did not happen?"
     outage = max(holes, key=lambda h: h[1] - h[0])
     assert steps[0] == body[0] and steps[-1] == body[-1], "stresses from the first to the last instant"
@@ -172,7 +174,7 @@ def test_restart_on_failure_restarts_a_killed_recorder_into_a_continuation_bag(n
         seen = []
         sub = node.create_subscription(message_class("track_msgs/msg/BodyStates"), "/track/body_states",
                                        seen.append, qos_profile("/track/body_states"), raw=True)
-        spin_until(node, lambda: len(seen) > 500 or p.poll() is not None, 120, "the suite running for 1 s")
+        spin_until(node, lambda: len(seen) > RATE or p.poll() is not None, 120, "the suite running for 1 s")
         node.destroy_subscription(sub)
         assert p.poll() is None, "".join(lines)
         pid = next(int(m.group(1)) for m in (re.search(r"started record \(pid (\d+)\)", x) for x in lines) if m)
@@ -196,7 +198,7 @@ def test_restart_on_failure_restarts_a_killed_recorder_into_a_continuation_bag(n
     assert first.finalised
     a = sorted(header_step(m.raw) for m in first.messages(["/track/body_states"]))
     b = sorted(header_step(m.raw) for m in second.messages(["/track/body_states"]))
-    assert a[0] == 5 and b[-1] == 8.0 / 4e-4, (a[:1], b[-1:])   # from the first to the last instant
+    assert a[0] == EVERY and b[-1] == 8.0 / 4e-4, (a[:1], b[-1:])   # from the first to the last instant
     assert a[-1] < b[0], "the continuation starts after the first bag ends"
-    assert all(y - x == 5 for x, y in zip(b, b[1:])), "the continuation has no hole"
+    assert all(y - x == EVERY for x, y in zip(b, b[1:])), "the continuation has no hole"
     assert (b[0] - a[-1]) * 4e-4 < 6.0, "outage (restart + rediscovery + the lost open chunk) of a few seconds"

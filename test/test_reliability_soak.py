@@ -24,12 +24,14 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers.procs import shipped_rate
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
 
 DURATION, WINDOW, MEMORY_REF = 60.0, 10.0, 20.0
+RATE = shipped_rate()
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +44,7 @@ def soak(tmp_path_factory):
 def test_soak_completes_and_bag_is_finalised(soak):
     assert soak["verdict"]["run_completed"], soak["launcher_tail"]
     assert soak["verdict"]["bag_finalised"], soak["bag"]
-    assert soak["published"] == DURATION * 500
+    assert soak["published"] == DURATION * RATE
 
 
 def test_soak_loses_no_message_on_reliable_topics(soak):

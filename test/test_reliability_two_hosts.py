@@ -21,7 +21,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from helpers.procs import Proc, netns_available, values_of
+from helpers.procs import Proc, netns_available, shipped_every, shipped_rate, values_of
 
 from track_twin.bag import BagReader
 from track_twin.bag.cdr import header_step
@@ -30,6 +30,7 @@ pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 HERE = Path(__file__).resolve().parent
 DURATION = 3.0
+RATE, EVERY = shipped_rate(), shipped_every()
 SIM_TOPICS = ("/clock", "/track/body_states", "/track/contacts", "/track/joint_forces", "/joint_states")
 
 
@@ -108,12 +109,12 @@ def test_sim_in_one_namespace_stress_and_recorder_in_another(two_hosts, tmp_path
     r = BagReader(bag, strict=True)
     assert r.finalised and not r.problems
     published = seen["published"]
-    assert published == round(DURATION * 500), seen
+    assert published == round(DURATION * RATE), seen
     diag = [st for _, _, m in r.decoded(["/diagnostics"]) for st in m.status
             if st.name == "track_sim_node: simulation" and st.message == "finished"]
     assert diag and int(values_of(diag[-1])["published"]) == published
     steps = sorted(header_step(m.raw) for m in r.messages(["/track/body_states"]))
-    assert steps == list(range(5, 5 * published + 1, 5)), "every published instant recorded, in order"
+    assert steps == list(range(EVERY, EVERY * published + 1, EVERY)), "every published instant recorded, in order"
     for t in SIM_TOPICS:
         assert r.topics[t].message_count == published, (t, r.topics[t].message_count)
     for t in ("/track/contacts", "/track/joint_forces"):

@@ -12,14 +12,20 @@ import pytest
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 import rclpy  # noqa: E402
-from helpers.procs import Proc, spin_until  # noqa: E402
+from helpers.procs import Proc, shipped_rate, spin_until  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from track_sim.config import load_vehicle_config  # noqa: E402
+from track_twin.paths import config_dir  # noqa: E402
 from track_twin.topics import message_class, qos_profile  # noqa: E402
 
 CHASSIS = 2
+
+
+RATE = shipped_rate()  # samples/s
+# integration steps per sample
+EVERY = round(1.0 / (RATE * load_vehicle_config(config_dir() / "vehicle.yaml")[0].simulation.dt))
 
 
 @pytest.fixture(scope="module")
@@ -74,26 +80,28 @@ def test_command_pause_resume_reset(node, config_dir):
               "-p", "markers_rate_hz:=0.0") as sim:
         procs = (sim,)
         spin_until(node, lambda: len(watch.msgs) > 10, 180.0, "first body states", procs)
-        assert watch.msgs[0].step == 5, "the first sample after settling"
+        assert watch.msgs[0].step == EVERY, "the first sample after settling"
         spin_until(node, lambda: cmd.get_subscription_count() >= 1, 30.0, "command subscription", procs)
-        # rate: consecutive samples 1/500 s and 5 steps apart
+        # rate: consecutive samples 1/RATE s and EVERY steps apart
         a, b = watch.msgs[-2], watch.msgs[-1]
-        assert b.step - a.step == 5 and math.isclose(watch.t(b) - watch.t(a), 0.002, abs_tol=1e-9)
+        assert b.step - a.step == EVERY and math.isclose(watch.t(b) - watch.t(a), 1.0 / RATE, abs_tol=1e-9)
 
         # 1. command 2 rad/s: sprocket ramps with bounded acceleration, chassis follows
         t_cmd = watch.t()
         cmd.publish(Float64(data=2.0))
         spin_until(node, lambda: watch.t() > t_cmd + 2.0 / acc + 2.5, 120.0, "steady speed after the command", procs)
-        v = sum(watch.chassis("vx", m) for m in watch.msgs[-200:]) / 200  # mean over 0.4 s (chordal ripple)
+        n04 = round(0.4 * RATE)
+        v = sum(watch.chassis("vx", m) for m in watch.msgs[-n04:]) / n04  # mean over 0.4 s (chordal ripple)
         assert v == pytest.approx(2.0 * r_pitch, rel=0.04), v
         # 2. step up to 4 rad/s: after 0.5 s the speed cannot have risen by more than acc * 0.5
         t_cmd = watch.t()
         cmd.publish(Float64(data=4.0))
         spin_until(node, lambda: watch.t() > t_cmd + 0.5, 60.0, "0.5 s after the second command", procs)
-        v_half = sum(watch.chassis("vx", m) for m in watch.msgs[-50:]) / 50
+        n01 = round(0.1 * RATE)
+        v_half = sum(watch.chassis("vx", m) for m in watch.msgs[-n01:]) / n01
         assert v_half < (2.0 + acc * 0.5 + 0.3) * r_pitch
         spin_until(node, lambda: watch.t() > t_cmd + 2.0 / acc + 2.5, 120.0, "steady 4 rad/s", procs)
-        v4 = sum(watch.chassis("vx", m) for m in watch.msgs[-200:]) / 200
+        v4 = sum(watch.chassis("vx", m) for m in watch.msgs[-n04:]) / n04
         assert v4 == pytest.approx(4.0 * r_pitch, rel=0.04), v4
 
         # 3. pause: sim time stops; resume: it goes on from there
@@ -117,9 +125,9 @@ def test_command_pause_resume_reset(node, config_dir):
         assert len(watch.msgs) == n_paused and watch.t() == t_paused
         step_paused = watch.last.step
         assert call(node, "/track_sim_node/resume", procs).success
-        spin_until(node, lambda: watch.last.step > step_paused + 50, 60.0, "samples after resume", procs)
+        spin_until(node, lambda: watch.last.step > step_paused + 10 * EVERY, 60.0, "samples after resume", procs)
         steps = [m.step for m in watch.msgs[n_paused - 1:]]
-        assert all(s2 - s1 == 5 for s1, s2 in zip(steps, steps[1:])), "resume continued seamlessly"
+        assert all(s2 - s1 == EVERY for s1, s2 in zip(steps, steps[1:])), "resume continued seamlessly"
 
         # 4. reset: back to the settled state (chassis x, speed 0), step and time keep increasing
         x_moved = watch.chassis("x")

@@ -29,8 +29,8 @@ samples is reported (count on /diagnostics) and the filters advance across it as
 forcing, so the state stays finite and valid); a gap longer than ``estimator.max_gap`` of
 link_fe.yaml restarts the filters. Late start (and restart): the filters start at rest (zero modal
 velocity, at the static deflection of the first instant received); the first
-``StressEstimator.warmup_steps`` samples (``estimator.warmup_*`` of link_fe.yaml: 50 samples =
-0.1 s with the shipped config) carry ``warmup: true``. Out-of-order and duplicate steps are
+``StressEstimator.warmup_steps`` samples (``estimator.warmup_*`` of link_fe.yaml: 25 samples =
+0.1 s at 250 Hz with the shipped config) carry ``warmup: true``. Out-of-order and duplicate steps are
 dropped and counted; a step further back than ``max_gap`` (a restarted publisher) restarts the
 synchroniser and the filters. A burst (instants *sent* faster than 3x the nominal rate over
 0.1 s, from the DDS source timestamps) is reported once per burst; its samples are processed.
