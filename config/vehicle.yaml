@@ -33,7 +33,7 @@ chain:
   links: {value: 42, unit: "-", source: seed}
   pitch: {value: 0.175, unit: m, source: seed}
   link_mass: {value: 18.7, unit: kg, source: seed}
-  link_inertia: {value: 0.09, unit: kg m^2, source: "assumed: m (0.20^2 + 0.15^2) / 12 for a 200 x 150 mm link section; to be derived from the FE mesh"}
+  link_inertia: {value: 0.1088, unit: kg m^2, source: "derived: J_zz about the CoM of the FE link mesh (track_fe LinkModel.planar_inertia from config/link_fe.yaml: 0.10884; was assumed 0.09 before the mesh existed)"}
   width: {value: 0.5, unit: m, source: seed}
   shoe_length: {value: 0.1989, unit: m, source: seed}
   pin_y: {value: 0.030, unit: m, source: "assumed: centre of mass ~30 mm below the pin line (shoe plate and grousers below it); to be derived from the FE mesh"}

@@ -86,6 +86,9 @@ def test_mesh_matches_vehicle_yaml(link, chain):
     assert abs(props["mass"] / chain.link_mass - 1) < 0.01
     assert np.max(np.abs(props["com"])) < 1e-6
     assert abs(props["inertia"][2, 2] - link.planar_inertia) < 1e-9
+    # the rigid link of the simulation has the FE link's rotational inertia (the inertia loads the
+    # estimator applies come from the simulation's accelerations of that rigid body)
+    assert abs(chain.link_inertia / link.planar_inertia - 1) < 0.01, (chain.link_inertia, link.planar_inertia)
     # the symmetric width
     assert np.isclose(nodes[:, 2].min(), -chain.width / 2) and np.isclose(nodes[:, 2].max(), chain.width / 2)
     print(f"\nmass {props['mass']:.4f} kg, CoM {props['com']} m, J_zz {props['inertia'][2, 2]:.5f} kg m^2")
