@@ -81,12 +81,16 @@ def test_up_publishes_every_topic_at_its_rate_and_records_them(live_bag):
         if topic != "/track/markers":  # sim-time rate from the stamps: exact
             dt = np.diff(np.array(stamps[topic])) * 1e-9
             assert np.allclose(dt, 1.0 / hz, atol=1e-9), topic
-        # wall-clock rate at real-time factor 1 (receive times of the recorder), over the central
-        # 80 % of the arrivals: start-up and drain transients are latency, not rate
+        # wall-clock rate at real-time factor 1 (receive times of the recorder): the median of the
+        # rates over 0.2 s blocks of arrivals within the central 80 % of the run. Start-up and drain
+        # transients, and a stall of a node (a late block, then a fast one), are latency, not rate;
+        # a node publishing at a wrong rate shifts every block
         lt = np.sort(np.array(log_times[topic]) * 1e-9)
-        i0, i1 = int(0.1 * (count - 1)), int(0.9 * (count - 1))
-        wall_hz = (i1 - i0) / (lt[i1] - lt[i0])
-        assert wall_hz == pytest.approx(hz, rel=0.05), (topic, wall_hz)
+        lt = lt[int(0.1 * (count - 1)):int(0.9 * (count - 1)) + 1]
+        block = max(2, int(round(0.2 * hz)))
+        rates = [(block - 1) / (lt[i + block - 1] - lt[i]) for i in range(0, len(lt) - block + 1, block)]
+        wall_hz = float(np.median(rates))
+        assert wall_hz == pytest.approx(hz, rel=0.05), (topic, wall_hz, np.round(rates, 1))
     # diagnostics: every node reports about once per second of wall time
     with AnyReader([bag]) as reader:
         names = {}
