@@ -51,17 +51,6 @@ PROCS = ("launcher", "sim", "stress", "record")
 MEMORY_LIMIT = 0.05
 
 
-def shipped_rate() -> tuple[float, int]:
-    """(publish rate in samples/s, integration steps per sample) of the shipped configuration."""
-    from track_sim.config import load_vehicle_config
-    from track_twin.params import load_suite_params, resolve_config_path
-
-    cfg, _ = load_suite_params()
-    vcfg, _ = load_vehicle_config(resolve_config_path(cfg.sim_node.vehicle_config))
-    rate = float(cfg.sim_node.publish_rate_hz)
-    return rate, round(1.0 / (rate * vcfg.simulation.dt))
-
-
 def rss_kb(pid: int) -> int | None:
     try:
         with open(f"/proc/{pid}/status") as f:
@@ -250,7 +239,9 @@ def summarise(duration, window, code, lines, watch, mem, cpu, b, t_start, bag, l
     fin = watch.sim_finished or {}
     published = int(fin.get("published", -1))
     res["published"] = published
-    res["rate_hz"], every = shipped_rate()
+    from track_twin.params import publish_sampling
+
+    res["rate_hz"], every = publish_sampling()
     expected = np.arange(1, published + 1, dtype=np.int64) * every
     lost, dup = {}, {}
     for t in (*RELIABLE_SIM_TOPICS, "/track/link_stress"):

@@ -17,16 +17,17 @@ import sys
 
 import pytest
 import yaml
-from helpers.procs import level_of, shipped_every
+from helpers.procs import level_of
 
 from track_twin.bag import BagReader
 from track_twin.bag.cdr import header_step
+from track_twin.params import publish_sampling
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 MAX_SPEED = 1.0
 ERROR = 2
-EVERY = shipped_every()
+_, EVERY = publish_sampling()
 
 
 def diverging_params(tmp_path, config_dir):

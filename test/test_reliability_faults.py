@@ -3,7 +3,7 @@
 One ``track-stress-node`` process serves the module. Each case publishes a short clean stretch of
 real instants (from a ``track-twin simulate`` bag), renumbered to start far after the previous
 case (so the node's filters restart and the case is independent of the ones before), with one
-fault injected in the middle, paced at the nominal rate (the shipped publish_rate_hz) (the burst case at 10x). For
+fault injected in the middle, paced at the shipped publish_rate_hz (the burst case at 10x). For
 each case the test checks that
 
 * the fault is detected, counted (``count_<kind>`` of ``track_stress_node: fault <kind>`` on
@@ -27,15 +27,16 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 import rclpy
-from helpers.procs import Proc, instants_of, level_of, reference_estimator, shipped_rate, spin_until, values_of
+from helpers.procs import Proc, instants_of, level_of, reference_estimator, spin_until, values_of
 from rclpy.serialization import deserialize_message, serialize_message
 
 from track_twin.convert import array_fields, to_columns
+from track_twin.params import publish_sampling
 from track_twin.topics import STATE_TOPICS, message_class, qos_profile, topic
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
-RATE = shipped_rate()
+RATE, _ = publish_sampling()
 N_INSTANTS = 24          # per case
 AT = 12                  # index of the faulty instant in the case
 BODY, CONTACT, JOINT = STATE_TOPICS

@@ -27,15 +27,16 @@ import threading
 import numpy as np
 import pytest
 import rclpy
-from helpers.procs import Proc, reference_estimator, shipped_every, shipped_rate, spin_until, values_of
+from helpers.procs import Proc, reference_estimator, spin_until, values_of
 
 from track_twin.bag import BagReader
 from track_twin.bag.cdr import header_step
+from track_twin.params import publish_sampling
 from track_twin.topics import STATE_TOPICS, message_class, qos_profile, topic
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
-RATE, EVERY = shipped_rate(), shipped_every()
+RATE, EVERY = publish_sampling()
 STRESS_FIELDS = ("von_mises", "sxx", "syy", "sxy", "s1", "s3", "tau_max")
 
 

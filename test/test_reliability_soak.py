@@ -24,14 +24,15 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers.procs import shipped_rate
+
+from track_twin.params import publish_sampling
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
 
 DURATION, WINDOW, MEMORY_REF = 60.0, 10.0, 20.0
-RATE = shipped_rate()
+RATE, _ = publish_sampling()
 
 
 @pytest.fixture(scope="module")

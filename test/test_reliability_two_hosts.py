@@ -21,16 +21,17 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from helpers.procs import Proc, netns_available, shipped_every, shipped_rate, values_of
+from helpers.procs import Proc, netns_available, values_of
 
 from track_twin.bag import BagReader
 from track_twin.bag.cdr import header_step
+from track_twin.params import publish_sampling
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 HERE = Path(__file__).resolve().parent
 DURATION = 3.0
-RATE, EVERY = shipped_rate(), shipped_every()
+RATE, EVERY = publish_sampling()
 SIM_TOPICS = ("/clock", "/track/body_states", "/track/contacts", "/track/joint_forces", "/joint_states")
 
 

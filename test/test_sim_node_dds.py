@@ -12,20 +12,18 @@ import pytest
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 import rclpy  # noqa: E402
-from helpers.procs import Proc, shipped_rate, spin_until  # noqa: E402
+from helpers.procs import Proc, spin_until  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from track_sim.config import load_vehicle_config  # noqa: E402
-from track_twin.paths import config_dir  # noqa: E402
+from track_twin.params import publish_sampling  # noqa: E402
 from track_twin.topics import message_class, qos_profile  # noqa: E402
 
 CHASSIS = 2
 
 
-RATE = shipped_rate()  # samples/s
-# integration steps per sample
-EVERY = round(1.0 / (RATE * load_vehicle_config(config_dir() / "vehicle.yaml")[0].simulation.dt))
+RATE, EVERY = publish_sampling()  # samples/s, integration steps per sample
 
 
 @pytest.fixture(scope="module")

@@ -22,16 +22,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rclpy
-from helpers.procs import Proc, shipped_rate, spin_until
+from helpers.procs import Proc, spin_until
 from rclpy.serialization import deserialize_message
 
 from track_twin.bag import BagReader
+from track_twin.params import publish_sampling
 from track_twin.topics import STATE_TOPICS, TOPICS, message_class, qos_profile
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 DURATION = 2.0
-RATE = shipped_rate()
+RATE, _ = publish_sampling()
 CLI = [sys.executable, "-m", "track_twin.cli"]
 
 

@@ -140,3 +140,12 @@ def test_validate_missing_link():
     b, _ = _state_columns()
     b = {k: np.delete(v, 30) for k, v in b.items()}  # body 31 = link 31 gone
     assert check_columns("/track/body_states", b) == ("missing_body", "/track/body_states: link 31 missing")
+
+
+def test_steps_per_sample_whole_steps_only():
+    from track_twin.params import steps_per_sample
+
+    assert steps_per_sample(250.0, 4e-4) == 10 and steps_per_sample(2500.0, 4e-4) == 1
+    for rate in (200.0, 5000.0):  # 12.5 steps; half a step
+        with pytest.raises(ConfigError, match="publish_rate_hz.*not a whole number"):
+            steps_per_sample(rate, 4e-4, "x.yaml")

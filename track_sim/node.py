@@ -50,7 +50,7 @@ class SimNode:
 
         from track_sim import Simulator, Vehicle
         from track_sim.config import load_vehicle_config
-        from track_twin.params import resolve_config_path
+        from track_twin.params import resolve_config_path, steps_per_sample
         from track_twin.streams import StateStream
 
         self.node = node
@@ -61,13 +61,7 @@ class SimNode:
         self.vehicle = Vehicle.from_yaml(vpath)
         self.sim = Simulator(self.vehicle)
         dt = self.sim.dt
-        every = 1.0 / (p["publish_rate_hz"] * dt)
-        if abs(every - round(every)) > 1e-6 or round(every) < 1:
-            from track_twin.config import ConfigError
-
-            raise ConfigError("ROS parameters", "sim_node.publish_rate_hz",
-                              f"1/{p['publish_rate_hz']} Hz is not a whole number of integration steps of {dt} s")
-        self.every = int(round(every))
+        self.every = steps_per_sample(p["publish_rate_hz"], dt, "ROS parameters")
         self.stream = StateStream(self.vcfg, p["markers_rate_hz"], p["joint_states"])
         self.wait_subscribers = wait_subscribers
         self.wait_others = wait_others

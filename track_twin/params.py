@@ -104,6 +104,27 @@ def load_suite_params(path: str | Path | None = None) -> tuple[Section, str]:
     return load(path or config_dir() / "suite.yaml", SUITE_SCHEMA, (_check_links, _check_topics))
 
 
+def steps_per_sample(rate_hz: float, dt: float, where: str = "suite.yaml") -> int:
+    """Integration steps between two published samples: 1/rate_hz must be a whole number of
+    steps of dt (ConfigError naming ``where`` and sim_node.publish_rate_hz otherwise)."""
+    every = 1.0 / (rate_hz * dt)
+    if abs(every - round(every)) > 1e-6 or round(every) < 1:
+        raise ConfigError(where, "sim_node.publish_rate_hz",
+                          f"1/{rate_hz} Hz is not a whole number of integration steps of {dt} s")
+    return int(round(every))
+
+
+def publish_sampling(path: str | Path | None = None) -> tuple[float, int]:
+    """(publish rate in samples/s, integration steps per sample) of a suite parameter YAML
+    (default config/suite.yaml) and the vehicle config it names."""
+    from track_sim.config import load_vehicle_config
+
+    cfg, _ = load_suite_params(path)
+    vcfg, _ = load_vehicle_config(resolve_config_path(cfg.sim_node.vehicle_config))
+    rate = float(cfg.sim_node.publish_rate_hz)
+    return rate, steps_per_sample(rate, vcfg.simulation.dt, str(path or "suite.yaml"))
+
+
 def resolve_config_path(name: str) -> Path:
     """A config file named in the suite YAML: absolute, or relative to the config folder."""
     p = Path(name)

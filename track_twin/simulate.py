@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from track_twin.params import load_suite_params, parse_link_list, resolve_config_path
+from track_twin.params import load_suite_params, parse_link_list, resolve_config_path, steps_per_sample
 from track_twin.summary import RunSummary
 from track_twin.topics import TOPICS
 
@@ -52,12 +52,7 @@ def simulate(out: Path, duration: float, params: Path | None = None, progress: b
     vcfg, _ = load_vehicle_config(vpath)
     sim = Simulator(Vehicle.from_yaml(vpath))
     rate = suite.sim_node.publish_rate_hz
-    every = int(round(1.0 / (rate * sim.dt)))
-    if abs(every * sim.dt * rate - 1.0) > 1e-6:
-        from track_twin.config import ConfigError
-
-        raise ConfigError(params or "suite.yaml", "sim_node.publish_rate_hz",
-                          f"1/{rate} Hz is not a whole number of integration steps of {sim.dt} s")
+    every = steps_per_sample(rate, sim.dt, str(params or "suite.yaml"))
     links = parse_link_list(suite.stress_node.monitored_links)
     est = StressEstimator(LinkModel.from_yaml(resolve_config_path(suite.stress_node.link_config)), links=links,
                           dt=1.0 / rate, gravity=vcfg.simulation.gravity, step_dt=sim.dt)

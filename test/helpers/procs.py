@@ -96,23 +96,6 @@ def instants_of(bag) -> list[tuple[int, dict[str, bytes]]]:
     return [(s, by_step[s]) for s in sorted(by_step) if len(by_step[s]) == len(STATE_TOPICS)]
 
 
-def shipped_rate(params=None) -> float:
-    """The suite's publish rate (samples/s) from the shipped config/suite.yaml."""
-    from track_twin.params import load_suite_params
-
-    return float(load_suite_params(params)[0].sim_node.publish_rate_hz)
-
-
-def shipped_every(params=None) -> int:
-    """Integration steps between two published samples (the step numbers advance by this)."""
-    from track_sim.config import load_vehicle_config
-    from track_twin.params import load_suite_params, resolve_config_path
-
-    cfg, _ = load_suite_params(params)
-    vcfg, _ = load_vehicle_config(resolve_config_path(cfg.sim_node.vehicle_config))
-    return round(1.0 / (cfg.sim_node.publish_rate_hz * vcfg.simulation.dt))
-
-
 def reference_estimator(params=None):
     """A StressEstimator built exactly as the stress node builds it from the suite params."""
     from track_fe import LinkModel, StressEstimator
