@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import signal
 import subprocess
@@ -125,6 +126,10 @@ def _diagnostics(bag):
     return names, slow
 
 
+def _distinct(profiles):
+    return {json.dumps(p, sort_keys=True) for p in profiles}
+
+
 def test_simulate_bag_matches_live_bag(live_bag, batch_bag):
     live, batch = BagReader(live_bag[0]), BagReader(batch_bag)
     lt, bt = live.topics, batch.topics
@@ -134,7 +139,10 @@ def test_simulate_bag_matches_live_bag(live_bag, batch_bag):
         assert lt[name].type_name == info.type_name, name
         if name != "/diagnostics":  # diagnostics follow wall time live, sim time in batch
             assert lt[name].message_count == info.message_count, name
-        assert lt[name].qos_profiles == info.qos_profiles, name
+        # one offered profile per publisher the recorder had discovered when it subscribed (as
+        # rosbag2 writes it): on /diagnostics that is one to three nodes, depending on discovery
+        # order; what must agree is which QoS was offered
+        assert _distinct(lt[name].qos_profiles) == _distinct(info.qos_profiles), name
     a, b = stress_by_step(live_bag[0]), stress_by_step(batch_bag)
     assert sorted(a) == sorted(b)
     scale = max(np.abs(v).max() for v in a.values())
