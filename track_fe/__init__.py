@@ -17,7 +17,7 @@ from pathlib import Path
 
 from track_sim._kernel_cache import guard
 
-guard(Path(__file__).resolve().parent, ("duhamel.py", "link_loads.py", "streaming.py", "stress.py", "steps.py"))
+guard(Path(__file__).resolve().parent)
 # ^ before any kernel module is imported: drop numba caches of edited kernels (they call each other)
 
 from track_fe.duhamel import ModalFilter, duhamel_simpson  # noqa: E402
