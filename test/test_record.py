@@ -23,6 +23,7 @@ from track_twin.bag import BagReader, BagWriter, encode, repair
 from track_twin.bag import qos as bag_qos
 from track_twin.bag import schema as bag_schema
 from track_twin.record import Recorder, import_message
+from track_twin.startup import recorder_matched
 from track_twin.topics import SUITE_TOPICS, offered_qos_for
 
 pytestmark = [pytest.mark.dds, pytest.mark.timeout(180)]
@@ -50,9 +51,7 @@ def start_recorder(bag, *extra):
 def said_matched(lines, topic: str, publisher_node: str) -> bool:
     """The recorder said its subscription to ``topic`` matched ``publisher_node`` (from its side: a
     reader drops what a writer sends before it matched it, though the writer counts it already)."""
-    said = (x.strip().removeprefix("track-record: ") for x in list(lines))
-    prefix = f"matched {topic} from "
-    return any(x.startswith(prefix) and publisher_node in x[len(prefix):].split(", ") for x in said)
+    return publisher_node in recorder_matched(list(lines)).get(topic, ())
 
 
 def make_publishers(node, topics):

@@ -3,7 +3,7 @@ same over DDS: test_reliability_launcher.py, test_suite_dds.py."""
 
 from __future__ import annotations
 
-from track_twin.startup import StartupWatch
+from track_twin.startup import StartupWatch, recorder_matched, recorder_matched_line
 
 WHERE = "namespace /, ROS_DOMAIN_ID 7"
 
@@ -65,3 +65,10 @@ def test_the_simulations_own_last_step_and_end_are_kept_for_the_drain():
     d = StartupWatch(2)
     d.on_status("track_sim_node: simulation", "diverged: step 20", {}, True)
     assert d.sim_finished and d.sim_last_step == -1
+
+
+def test_the_recorders_matched_line_reads_back_as_written():
+    line = recorder_matched_line("/ns/track/link_stress", ["track_stress_node", "stranger"])
+    assert recorder_matched([line]) == {"/ns/track/link_stress": ["track_stress_node", "stranger"]}
+    assert recorder_matched([f"[record] track-record: {line}"]) == recorder_matched([line])
+    assert recorder_matched(["track-record: recording /x (a/msg/B, reliable, volatile)", "unmatched /x from y"]) == {}

@@ -54,6 +54,7 @@ from track_twin.bag.cdr import installed_codec, wire_form
 from track_twin.bag.errors import BagError, SchemaError
 from track_twin.bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
 from track_twin.provenance import RUN_ID_KEY
+from track_twin.startup import recorder_matched_line
 from track_twin.topics import SUITE_TOPICS, normalize_namespace, resolve
 
 IGNORED_TOPICS = frozenset({"/rosout", "/parameter_events"})
@@ -150,7 +151,7 @@ class Recorder:
                 self._counts[topic] = counts
             if names and names != self._matched.get(topic):
                 self._matched[topic] = names
-                self._log(f"matched {topic} from {', '.join(names)}")
+                self._log(recorder_matched_line(topic, names))
 
     def _try_subscribe(self, topic: str) -> None:
         infos = [i for i in self.node.get_publishers_info_by_topic(topic) if i.node_name != self.node.get_name()

@@ -25,10 +25,22 @@ from collections.abc import Iterable, Mapping
 
 from track_core.contract import LAUNCHER_NODE, SIM_NODE, STRESS_NODE, Topics
 
-__all__ = ["StartupWatch", "RECORDER_MATCHED"]
+__all__ = ["StartupWatch", "recorder_matched", "recorder_matched_line"]
 
-RECORDER_MATCHED = re.compile(r"track-record: matched (\S+) from (.+)$")
-"""The recorder's line when a subscription matched every publisher of its topic."""
+_RECORDER_MATCHED = re.compile(r"(?:^|track-record: )matched (\S+) from (.+)$")
+
+
+def recorder_matched_line(topic: str, nodes: Iterable[str]) -> str:
+    """The recorder's line (it prints it after ``track-record: ``) when its subscription to
+    ``topic`` has matched every publisher the graph shows, ``nodes`` their names: matched from the
+    reader's side, so nothing those publishers send from now on is dropped for want of a match."""
+    return f"matched {topic} from {', '.join(nodes)}"
+
+
+def recorder_matched(lines: Iterable[str]) -> dict[str, list[str]]:
+    """{topic: publisher nodes} from the recorder's output lines (:func:`recorder_matched_line`,
+    with or without its prefix; the latest line of a topic counts)."""
+    return {m.group(1): m.group(2).split(", ") for m in (_RECORDER_MATCHED.search(x.strip()) for x in lines) if m}
 
 
 def _float(text, default: float) -> float:
@@ -102,6 +114,6 @@ class StartupWatch:
         if SIM_NODE not in poll_from:
             missing.append(f"the launcher's {Topics.BODY_STATES}")
         if recorder_lines is not None:
-            said = {m.group(1): m.group(2).split(", ") for m in map(RECORDER_MATCHED.search, recorder_lines) if m}
+            said = recorder_matched(recorder_lines)
             missing += [f"the recorder's {name}" for name, node in recorded.items() if node not in said.get(name, ())]
         return missing
