@@ -111,6 +111,7 @@ class StressNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(min(0.2, suite_cfg.diagnostics.period), self._report, clock=self._steady)
         self._wait = (int(wait_subscribers), time.monotonic() + wait_timeout, wait_timeout)
+        self._matched_from: tuple[int, list[str]] = (-1, [])  # (publisher count, their nodes) last asked
         self._wait_nodes = tuple(wait_nodes)
 
     # ---- life cycle -------------------------------------------------------------------------------
@@ -173,8 +174,10 @@ class StressNode(Node):
     def _report(self) -> None:
         self.health.set("publisher", OK, Topics.LINK_STRESS, matched_subscribers=self.pub.get_subscription_count())
         if self.subs:  # the launcher starts the simulation once this names the simulation node
-            self.health.set("subscriber", OK, Topics.LINK_LOADS,
-                            matched_from=",".join(matched_publishers(self, self.subs[0])))
+            count = self.subs[0].get_publisher_count()
+            if count != self._matched_from[0] or not self._matched_from[1]:  # the graph query only on a change
+                self._matched_from = (count, matched_publishers(self, self.subs[0]))
+            self.health.set("subscriber", OK, Topics.LINK_LOADS, matched_from=",".join(self._matched_from[1]))
         now = time.perf_counter()
         marks = self._marks
         marks.append((now, self.pipeline.arrived))
