@@ -1,7 +1,7 @@
 """Convergence of the dynamic part of the link stresses over one track revolution.
 
     .venv/bin/python bench/bench_convergence.py [--dts 4e-4,2e-4,1e-4,5e-5] [--modes 20,40,80]
-        [--law linear|hunt_crossley|both] [--duration S] [--json OUT]
+        [--law linear|hunt_crossley|both] [--sampling 2,4,8] [--duration S] [--json OUT [--merge]]
 
 For each contact law and integration step dt, the default vehicle is settled and driven for one
 revolution (``Vehicle.revolution_time``) with every step's link loads recorded; the blocks of steps
@@ -12,6 +12,14 @@ monitored point: the dynamic correction D = max over the revolution and all 42 l
 with the link and time where it occurs, and the peak von Mises stress; then the change of D
 between successive dt and mode counts. The old live path (the 250 Hz state samples only, the
 forcing taken linear between them) is shown beside it for the shipped mode count.
+
+``--sampling K,...`` separates the two things a smaller dt changes: the loads themselves (the
+simulation resolves faster contact transients) and how often the filters see them. For each K the
+same simulation's loads, every K-th step only (K * dt apart, the forcing linear between them),
+feed one more estimator per mode count: if D with K = 8 at dt 5e-5 is D at dt 5e-5, a 4e-4 load
+sampling is enough and what dt buys is the simulation's loads; if it falls to D at dt 4e-4, the
+sampling is what matters. ``--merge`` keeps the rows of an existing ``--json`` file that this run
+does not recompute (same law and dt are replaced).
 
 Nothing is tuned: the table is what the model gives. Timings are wall clock on this machine.
 """
@@ -36,6 +44,7 @@ from track_core.contract import DEFAULT_NUMBERING  # noqa: E402
 from track_fe import LinkModel, StressEstimator  # noqa: E402
 from track_sim import Simulator, Vehicle  # noqa: E402
 from track_sim.config import load_vehicle_config  # noqa: E402
+from track_sim.simulator import LOAD_KEYS  # noqa: E402
 
 SAMPLE = 0.004  # s between published samples (250 Hz)
 
@@ -63,16 +72,70 @@ def link_model(n_modes: int, vehicle: Path, tmp: Path) -> LinkModel:
     return LinkModel.from_yaml(f)
 
 
-def run_case(vehicle: Path, dt: float, links: dict[int, LinkModel], duration: float | None) -> dict:
+def pick(loads: dict, keep: np.ndarray, dt: float) -> dict:
+    """The steps ``keep`` (indices into the block) of a LinkLoads block as a block of their own,
+    ``dt`` its step."""
+    n, ns = np.asarray(loads["link_id"]).size, int(loads["n_steps"])
+    out = {"n_steps": keep.size, "dt": dt, "link_id": loads["link_id"]}
+    for key in LOAD_KEYS:
+        out[key] = np.asarray(loads[key]).reshape(ns, n)[keep].ravel()
+    end = np.asarray(loads["contact_end"], dtype=np.int64)
+    begin = np.concatenate([[0], end[:-1]])
+    rows = np.concatenate([np.arange(begin[i], end[i]) for i in keep]).astype(np.int64)
+    for key in ("contact_link_id", "contact_partner_id", "px", "py", "fx", "fy"):
+        out[key] = np.asarray(loads[key])[rows]
+    out["contact_end"] = np.cumsum(end[keep] - begin[keep])
+    return out
+
+
+def decimate(loads: dict, step: int, k: int) -> tuple[dict, int]:
+    """The steps of a LinkLoads block whose number is a multiple of ``k``, as a block of its own
+    (step numbers divided by k); ``step`` is the block's last step."""
+    ns = int(loads["n_steps"])
+    steps = step - ns + 1 + np.arange(ns)
+    keep = np.flatnonzero(steps % k == 0)
+    if keep.size == 0 or steps[keep[-1]] != step:
+        raise ValueError(f"sampling {k} does not divide the block ending at step {step}")
+    return pick(loads, keep, float(loads["dt"]) * k), step // k
+
+
+def contact_changes(loads: dict, last_codes: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the block's steps whose set of contact pairs (link, partner, with multiplicity)
+    differs from the step before (the block's first against ``last_codes``), and the codes of its
+    last step."""
+    end = np.asarray(loads["contact_end"], dtype=np.int64)
+    begin = np.concatenate([[0], end[:-1]])
+    codes = np.asarray(loads["contact_link_id"], dtype=np.int64) * 1000 + np.asarray(loads["contact_partner_id"])
+    changed, prev = [], last_codes
+    for i in range(end.size):
+        cur = np.sort(codes[begin[i]:end[i]])
+        if prev is not None and (cur.size != prev.size or (cur != prev).any()):
+            changed.append(i)
+        prev = cur
+    return np.array(changed, dtype=np.int64), prev
+
+
+def run_case(vehicle: Path, dt: float, links: dict[int, LinkModel], duration: float | None,
+             sampling: tuple[int, ...] = (), events: bool = False) -> dict:
     veh = Vehicle.from_yaml(vehicle)
     sim = Simulator(veh, dt=dt)
     every = int(round(SAMPLE / dt))
+    sampling = tuple(k for k in sampling if k > 1 and every % k == 0)
     g = veh.cfg.simulation.gravity
     ests = {m: StressEstimator(lk, dt=SAMPLE, step_dt=dt, gravity=g) for m, lk in links.items()}
+    sampled = {(m, k): StressEstimator(lk, dt=SAMPLE, step_dt=dt * k, gravity=g)
+               for m, lk in links.items() for k in sampling}
+    # every K-th step plus the two steps around every change of the contact set: the filters see
+    # each contact onset and end at the simulation's resolution, and the rest K steps apart
+    evented = {(m, k): StressEstimator(lk, dt=SAMPLE, step_dt=dt, gravity=g)
+               for m, lk in links.items() for k in (sampling if events else ())}
+    best_evented = {key: np.zeros(len(links[min(links)].monitored_elements)) for key in evented}
+    codes, n_events, n_fed = None, 0, 0
     m0 = min(links)
     live = StressEstimator(links[m0], dt=SAMPLE, step_dt=dt, gravity=g)
     n_mon = len(links[m0].monitored_elements)
     best = {m: (np.zeros(n_mon), np.zeros(n_mon, int), np.zeros(n_mon, int), np.zeros(n_mon)) for m in ests}
+    best_sampled = {key: np.zeros(n_mon) for key in sampled}
     live_peak = np.zeros(n_mon)
     t0 = time.perf_counter()
     sim.settle()
@@ -87,6 +150,24 @@ def run_case(vehicle: Path, dt: float, links: dict[int, LinkModel], duration: fl
                 if d[li, e] > dmax[e]:
                     dmax[e], step[e], link[e] = d[li, e], k[li, e], int(est.links[li])
                 peak[e] = max(peak[e], float(c["von_mises_peak"][e::n_mon].max()))
+        for (m, k), est in sampled.items():
+            est.update_block(*decimate(snap.loads, snap.step, k))
+            best_sampled[m, k] = np.maximum(best_sampled[m, k], est.dynamic_correction[0].max(axis=0))
+        if evented:
+            ns = int(snap.loads["n_steps"])
+            steps = snap.step - ns + 1 + np.arange(ns)
+            changed, codes = contact_changes(snap.loads, codes)
+            n_events += changed.size
+            for k in sorted({k for _, k in evented}):
+                keep = set(np.flatnonzero(steps % k == 0).tolist()) | set(changed.tolist()) | \
+                    {i - 1 for i in changed.tolist() if i > 0}
+                n_fed += len(keep) if k == min(kk for _, kk in evented) else 0
+                for i in sorted(keep):
+                    one = pick(snap.loads, np.array([i]), dt)
+                    for m in links:
+                        est = evented[m, k]
+                        est.update_block(one, int(steps[i]))
+                        best_evented[m, k] = np.maximum(best_evented[m, k], est.dynamic_correction[0].max(axis=0))
         c = live.update(snap.bodies, snap.contacts, snap.joints, snap.step)
         live_peak = np.maximum(live_peak, c["von_mises"].reshape(-1, n_mon).max(axis=0))
     wall = time.perf_counter() - t0
@@ -95,6 +176,12 @@ def run_case(vehicle: Path, dt: float, links: dict[int, LinkModel], duration: fl
     for m, (dmax, step, link, peak) in best.items():
         out["modes"][m] = {"D_Pa": dmax.tolist(), "t_s": (step * dt).tolist(), "link": link.tolist(),
                            "peak_Pa": peak.tolist(), "f_max_hz": float(links[m].frequencies_hz[-1])}
+        out["modes"][m]["sampled_D_Pa"] = {str(k): best_sampled[m, k].tolist() for k in sampling}
+        if evented:
+            out["modes"][m]["evented_D_Pa"] = {str(k): best_evented[m, k].tolist() for k in sampling}
+    if evented:
+        out["contact_changes"] = n_events
+        out["evented_fed_steps"] = n_fed
     out["live_250hz_peak_Pa"] = live_peak.tolist()
     return out
 
@@ -116,6 +203,19 @@ def table(law: str, rows: list[dict]) -> None:
         lp = " | ".join(f"{x / 1e6:.2f}" for x in r["live_250hz_peak_Pa"])
         print(f"| {r['dt']:.1e} | old live path: 250 Hz samples only | " + " | ".join("-" for _ in names) +
               f" | {lp} | |")
+    for r in rows:
+        for m, v in sorted(r["modes"].items()):
+            for k, d in sorted(v.get("sampled_D_Pa", {}).items(), key=lambda kv: int(kv[0])):
+                print(f"  dt {r['dt']:.1e}, {m} modes, loads every {k} steps ({int(k) * r['dt']:.1e} s): D " +
+                      ", ".join(f"{n} {x / 1e6:.3f} MPa ({(x / y - 1) * 100:+.1f} %)"
+                                for n, x, y in zip(names, d, v["D_Pa"], strict=True)))
+            for k, d in sorted(v.get("evented_D_Pa", {}).items(), key=lambda kv: int(kv[0])):
+                print(f"  dt {r['dt']:.1e}, {m} modes, every {k} steps + both steps of each contact change: D " +
+                      ", ".join(f"{n} {x / 1e6:.3f} MPa ({(x / y - 1) * 100:+.1f} %)"
+                                for n, x, y in zip(names, d, v["D_Pa"], strict=True)))
+        if "contact_changes" in r:
+            print(f"  dt {r['dt']:.1e}: {r['contact_changes']} steps change the contact set; with the finest "
+                  f"sampling {r['evented_fed_steps']} of {round(r['revolution_s'] / r['dt'])} steps fed")
     print("\nrelative change of D: dt against dt/2 (same modes); modes against the next count (same dt)")
     for i, r in enumerate(rows[:-1]):
         nxt = rows[i + 1]
@@ -137,10 +237,16 @@ def main() -> None:
     ap.add_argument("--modes", default="20,40,80")
     ap.add_argument("--law", default="both", choices=("linear", "hunt_crossley", "both"))
     ap.add_argument("--duration", type=float, default=None, help="sim seconds (default: one revolution)")
+    ap.add_argument("--sampling", default="", help="also feed every K-th step's loads (K,...; divisors of the "
+                                                  "steps per sample)")
+    ap.add_argument("--events", action="store_true", help="with --sampling: also every K-th step plus both steps "
+                                                           "around each change of the contact set")
     ap.add_argument("--json", default=None, help="write every figure to this file")
+    ap.add_argument("--merge", action="store_true", help="keep the --json file's rows this run does not recompute")
     args = ap.parse_args()
     dts = [float(x) for x in args.dts.split(",")]
     modes = [int(x) for x in args.modes.split(",")]
+    sampling = tuple(int(x) for x in args.sampling.split(",") if x.strip())
     laws = ("linear", "hunt_crossley") if args.law == "both" else (args.law,)
     load_vehicle_config(REPO / "config" / "vehicle.yaml")  # a bad config stops here, in one line
     machine = (f"{os.cpu_count()} cores, "
@@ -154,10 +260,17 @@ def main() -> None:
             links = {m: link_model(m, vehicle, tmp) for m in modes}
             rows = []
             for dt in dts:
-                rows.append(run_case(vehicle, dt, links, args.duration))
+                rows.append(run_case(vehicle, dt, links, args.duration, sampling, args.events))
                 print(f"  {law} dt {dt:g}: {rows[-1]['wall_s']:.0f} s", flush=True)
             results[law] = rows
             table(law, rows)
+    if args.json and args.merge and Path(args.json).is_file():
+        old = json.loads(Path(args.json).read_text())
+        for law in ("linear", "hunt_crossley"):
+            new = {r["dt"] for r in results.get(law, [])}
+            kept = [r for r in old.get(law, []) if r["dt"] not in new]
+            if kept or law in results:
+                results[law] = sorted(kept + results.get(law, []), key=lambda r: -r["dt"])
     if args.json:
         Path(args.json).write_text(json.dumps({"sample_s": SAMPLE, "config_sha256": config_digests(),
                                                "command": " ".join(["bench/bench_convergence.py", *sys.argv[1:]]),

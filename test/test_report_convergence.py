@@ -38,6 +38,13 @@ def test_section_says_what_is_not_converged_and_whose_config_it_is(tmp_path):
     study.write_text(json.dumps(converged))
     text = "\n".join(convergence_section(_ctx(), study))
     assert "converged to 5 %" in text and "`linear` dt 4.0e-04 s with 20 modes" in text
+    assert "Load sampling" not in text
+    converged["linear"][1]["modes"]["20"]["sampled_D_Pa"] = {"4": [0.4e6, 1.6e6]}
+    converged["linear"][1]["modes"]["20"]["evented_D_Pa"] = {"4": [0.45e6, 1.6e6]}
+    study.write_text(json.dumps(converged))
+    text = "\n".join(convergence_section(_ctx(), study))
+    assert "| 1.0e-04 | 20 | 4.0e-04 | 0.400 (-11 %) | 1.600 (+0 %) |\n" \
+           "| 1.0e-04 | 20 | 4.0e-04 + both steps of each contact change | 0.450 (+0 %) | 1.600 (+0 %) |" in text
     assert "is missing" in "\n".join(convergence_section(_ctx(), tmp_path / "none.json"))
     study.write_text("{")
     assert "cannot be read" in "\n".join(convergence_section(_ctx(), study))

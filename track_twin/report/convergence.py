@@ -49,9 +49,39 @@ def convergence_section(ctx, study: Path = STUDY) -> list[str]:
     laws = [k for k, v in s.items() if isinstance(v, list) and v and isinstance(v[0], dict) and "modes" in v[0]]
     return [head, f"Stored study ({origin}), contact law `{law}`, one revolution, loads sampled at every "
                   f"integration step. D = max over the revolution and all links of |vM(sigma) - vM(H^T f)|.\n",
-            "\n".join(table) + "\n", _verdict(ctx, rows, names),
+            "\n".join(table) + "\n", *_sampling(rows, names), _verdict(ctx, rows, names),
             "Per contact law of the study, the coarsest setting whose D is within 10 % of that law's finest at "
             "every monitored point: " + "; ".join(f"`{k}` {_coarsest_converged(s[k])}" for k in laws) + ".\n"]
+
+
+def _sampling(rows: list[dict], names: list[str]) -> list[str]:
+    """The load-sampling table (``bench_convergence.py --sampling``): the same simulation's loads
+    fed every K-th step only, so what a smaller dt buys is split into the loads themselves and how
+    often the filters see them. [] when the study has none."""
+    lines = []
+    for r in rows:
+        for m, v in sorted(r["modes"].items(), key=lambda kv: int(kv[0])):
+            fed = [(k, f"{int(k) * r['dt']:.1e}", d) for k, d in v.get("sampled_D_Pa", {}).items()]
+            fed += [(k, f"{int(k) * r['dt']:.1e} + both steps of each contact change", d)
+                    for k, d in v.get("evented_D_Pa", {}).items()]
+            for _, how, d in sorted(fed, key=lambda x: (int(x[0]), len(x[1]))):
+                lines.append(f"| {r['dt']:.1e} | {m} | {how} | "
+                             + " | ".join(f"{x / 1e6:.3f} ({(x / y - 1) * 100:+.0f} %)" if y > 0 else f"{x / 1e6:.3f}"
+                                          for x, y in zip(d, v["D_Pa"], strict=True)) + " |")
+    if not lines:
+        return []
+    head = ["| simulation dt (s) | modes | loads fed every (s) | " + " | ".join(f"D {n} (MPa; vs every step)"
+                                                                           for n in names) + " |",
+            "|" + "---|" * (3 + len(names))]
+    return ["Load sampling: the same simulation's loads, fed to the filters only every K-th step (the forcing "
+            "linear between them). Where D stays near its every-step value, that sampling resolves the "
+            "loads this simulation makes, and a smaller dt changes D through the loads themselves (the "
+            "contact transients the simulation resolves), not through the filters' input rate. Where it "
+            "falls to the D of a simulation run at that coarser dt, it is the input rate that matters, "
+            "not the simulation's loads. Rows '+ both steps of each contact change' feed, besides every "
+            "K-th step, the two steps around every step where the set of contact pairs changes (onsets "
+            "and ends at the simulation's resolution).\n",
+            "\n".join(head + lines) + "\n"]
 
 
 def _coarsest_converged(rows: list[dict], tol: float = 0.10) -> str:
