@@ -147,3 +147,19 @@ def test_iso8608_class_c_psd():
     for lo, hi in ((0.1, 0.4), (0.4, 1.6), (1.6, 4.0)):
         band = (n >= lo) & (n < hi)
         assert np.mean(psd[band] / gd[band]) == pytest.approx(1.0, rel=0.15), (lo, hi)
+
+
+@pytest.mark.parametrize("x, steps, level", [(250.0, (), 0.0), (-250.0, (), 0.0), (250.0, ((1.0, 0.02),), 0.02),
+                                             (-250.0, ((1.0, 0.02),), 0.0)])
+def test_the_ground_goes_on_level_beyond_its_profile(x, steps, level):
+    """The flat road's polyline ends 100 m out (50 m of padding beyond its points); a long run must
+    not drive off it (a 10-min soak at 4.2 km/h did at 88 s and diverged)."""
+    t = build_terrain(terrain_section(steps=steps))
+    assert x > t.points[-1, 0] or x < t.points[0, 0]
+    y_rest = level - GY - M * G / (3 * KG)
+    s = block(t, (x, y_rest + 1e-5, 0.0), mu=0.1, inertia=1e6)
+    s.advance(12500)
+    k = int(s.ncont[0])
+    assert k == 3
+    assert float(s.cf[:k, CF_FN].sum()) == pytest.approx(M * G, rel=5e-3)
+    assert s.q[1, 1] == pytest.approx(y_rest, abs=1e-5)

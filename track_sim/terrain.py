@@ -19,6 +19,10 @@ past a convex corner: radial from it), so slopes, walls and edges need no specia
 touches the segment joining a link's first and last grouser tips (so it cannot slip between the
 grousers into the shoe) by ``radius - distance to its axis``. The lookup is a uniform grid of bins over x,
 each listing the segments that overlap it: a tip tests the few segments within ``reach`` of it.
+Beyond the polyline (padded by ``PAD`` of level ground at both ends) the ground goes on level at
+the end's height for ever: a run of any length stays on the road (the flat road once ended 100 m
+ahead, and a 10-min soak at 4.2 km/h drove off it at 88 s: the links fell through and the run
+diverged).
 """
 
 from __future__ import annotations
@@ -183,6 +187,10 @@ def depth(px, py, pts, ptr, seg, x0, reach):
     """Penetration of the point (px, py) into the profile polyline ``pts``: returns (depth,
     normal x, normal y), depth <= 0 outside. The normal points out of the ground, towards the
     closest point of the profile from the tip (see module doc). ``reach``: how far to look (m)."""
+    last = pts.shape[0] - 1
+    if px < pts[0, 0] or px >= pts[last, 0]:                 # beyond the profile: level for ever
+        y_end = pts[0, 1] if px < pts[0, 0] else pts[last, 1]
+        return y_end - py, 0.0, 1.0
     nbins = ptr.shape[0] - 1
     b0 = min(max(int((px - reach - x0) / BIN), 0), nbins - 1)
     b1 = min(max(int((px + reach - x0) / BIN), 0), nbins - 1)
