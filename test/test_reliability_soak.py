@@ -1,7 +1,7 @@
-"""Issue 8, point 7 (CI version): the soak benchmark for 60 s of wall time (bench/bench_soak.py; the
+"""Issue 8, point 7 (CI version): the soak benchmark for ~86 s of wall time (bench/bench_soak.py; the
 10 minute run at real time is the benchmark itself).
 
-``track-twin up --duration 30 --real-time-factor 0.5 --record`` paced at half real time with all 42
+``track-twin up --duration 30 --real-time-factor 0.35 --record`` paced at 0.35 of real time with all 42
 links, watched from this process (see bench/bench_soak.py for how each figure is measured). Asserted:
 
 * the run completes (exit 0) and the bag is finalised;
@@ -32,7 +32,12 @@ pytestmark = [pytest.mark.dds, pytest.mark.slow]
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
 
 DURATION, WINDOW, MEMORY_REF = 30.0, 10.0, 20.0
-RTF = 0.5  # 60 s of wall time; a test checks loss and backlog, the benchmark measures speed at 1
+# ~86 s of wall time; a test checks loss and backlog, the benchmark measures speed at 1. At 0.5 the
+# suite used 1.77 of the 2 cores (sim 0.65, stress 0.58, recorder 0.54; 2026-12-17), so the backlog
+# check measured the machine's spare capacity (a fresh clone, load average 3.7: p50 108 -> 178 ms,
+# failed; the same commit alone: 24 -> 36 ms, passed); at 0.35 it runs below saturation and still
+# sees a stress node slower than its input (its latency would climb by seconds within the run)
+RTF = 0.35
 RATE, _ = publish_sampling()
 
 
