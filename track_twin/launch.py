@@ -87,6 +87,7 @@ from track_twin.bag.cdr import header_step_and_run
 from track_twin.children import Child
 from track_twin.runtime.health import OK
 from track_twin.startup import StartupWatch
+from track_twin.suite_config import recorded_topics
 
 
 class Launcher:
@@ -121,8 +122,8 @@ class Launcher:
         self.children: dict[str, Child] = {}
         self.bags: list[Path] = []
         if self.record:
-            spec = self.cfg.recorder.topics.strip()
-            self._record_topics = [] if spec == "all" else ["--topics", *(t.strip() for t in spec.split(","))]
+            names = recorded_topics(self.cfg)
+            self._record_topics = [] if names is None else ["--topics", *names]
             self.bags.append(self.record)
             self.children["record"] = Child("record", self._record_argv(self.record))
         # the stress node subscribes to the states only once the launcher (and the recorder) matched
@@ -402,8 +403,8 @@ class Launcher:
                 for n in matched_publishers(self._poll_node, sub)]
         rec = self.children.get("record")
         if self._recorded is None:  # {topic: its publisher} of what the recorder records, once
-            spec = self.cfg.recorder.topics.strip()
-            wanted = None if spec == "all" else {"/" + t.strip().lstrip("/") for t in spec.split(",")}
+            names = recorded_topics(self.cfg)
+            wanted = None if names is None else {"/" + t.lstrip("/") for t in names}
             self._recorded = {self._name(t.name): STRESS_NODE if t.name == Topics.LINK_STRESS else SIM_NODE
                               for t in TOPICS if t.publisher == "sim" or t.name == Topics.LINK_STRESS
                               if wanted is None or t.name in wanted}

@@ -85,14 +85,18 @@ def _check_links(c: Section):
     return None
 
 
+def recorded_topics(c: Section) -> list[str] | None:
+    """The topics ``recorder.topics`` names (stripped, as written), or None for ``all``."""
+    spec = c.recorder.topics.strip()
+    return None if spec == "all" else [t.strip() for t in spec.split(",")]
+
+
 def _check_topics(c: Section):
     from track_twin.topics import BY_NAME
 
-    spec = c.recorder.topics.strip()
-    if spec != "all":
-        bad = [t for t in (x.strip() for x in spec.split(",")) if t not in BY_NAME]
-        if bad:
-            return ("recorder.topics", f"'{bad[0]}' is not a suite topic")
+    bad = [t for t in recorded_topics(c) or () if t not in BY_NAME]
+    if bad:
+        return ("recorder.topics", f"'{bad[0]}' is not a suite topic")
     return None
 
 
