@@ -99,16 +99,21 @@ def decimate(loads: dict, step: int, k: int) -> tuple[dict, int]:
     return pick(loads, keep, float(loads["dt"]) * k), step // k
 
 
+def contact_codes(loads: dict, i: int) -> np.ndarray:
+    """The contact pairs of step i of a LinkLoads block, as sorted codes link * 1000 + partner."""
+    end = np.asarray(loads["contact_end"], dtype=np.int64)
+    a = 0 if i == 0 else int(end[i - 1])
+    ids = np.asarray(loads["contact_link_id"], dtype=np.int64)[a:end[i]] * 1000
+    return np.sort(ids + np.asarray(loads["contact_partner_id"], dtype=np.int64)[a:end[i]])
+
+
 def contact_changes(loads: dict, last_codes: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Indices of the block's steps whose set of contact pairs (link, partner, with multiplicity)
     differs from the step before (the block's first against ``last_codes``), and the codes of its
     last step."""
-    end = np.asarray(loads["contact_end"], dtype=np.int64)
-    begin = np.concatenate([[0], end[:-1]])
-    codes = np.asarray(loads["contact_link_id"], dtype=np.int64) * 1000 + np.asarray(loads["contact_partner_id"])
     changed, prev = [], last_codes
-    for i in range(end.size):
-        cur = np.sort(codes[begin[i]:end[i]])
+    for i in range(int(loads["n_steps"])):
+        cur = contact_codes(loads, i)
         if prev is not None and (cur.size != prev.size or (cur != prev).any()):
             changed.append(i)
         prev = cur

@@ -36,19 +36,12 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "bench"))
 
-from bench_convergence import SAMPLE, configs, link_model, pick  # noqa: E402
+from bench_convergence import SAMPLE, configs, contact_codes, link_model, pick  # noqa: E402
 
 from track_fe import LinkModel, StressEstimator  # noqa: E402
 from track_sim import Simulator, Vehicle  # noqa: E402
 from track_sim import dynamics as dyn  # noqa: E402
 from track_sim.system import step_record  # noqa: E402
-
-
-def _codes(loads: dict, i: int) -> np.ndarray:
-    end = np.asarray(loads["contact_end"], dtype=np.int64)
-    a = 0 if i == 0 else int(end[i - 1])
-    ids = np.asarray(loads["contact_link_id"], dtype=np.int64)[a:end[i]] * 1000
-    return np.sort(ids + np.asarray(loads["contact_partner_id"], dtype=np.int64)[a:end[i]])
 
 
 def _link_forces(loads: dict, i: int) -> np.ndarray:
@@ -92,7 +85,7 @@ def run(vehicle: Path, dt: float, k: int, links: dict[int, LinkModel], duration:
         rec1.count[0] = 0
         s.advance(1, rec1)
         loads = sim._loads(rec1)
-        codes = _codes(loads, 0)
+        codes = contact_codes(loads, 0)
         change = prev is not None and (codes.size != prev.size or (codes != prev).any())
         if kink is not None and len(hist) == 2:  # the step's forces against the line through the last two
             change = change or float(np.abs(_link_forces(loads, 0) - 2 * hist[1] + hist[0]).max()) > kink
@@ -105,7 +98,7 @@ def run(vehicle: Path, dt: float, k: int, links: dict[int, LinkModel], duration:
             loads = sim._loads(reck)
             for i in range(k):
                 feed(loads, i, step0 * k + i + 1)
-            codes = _codes(loads, k - 1)
+            codes = contact_codes(loads, k - 1)
             redone += 1
         else:
             feed(loads, 0, (step0 + 1) * k)
