@@ -17,6 +17,8 @@ simulation:
   max_speed: {value: 50.0, unit: m/s, source: "assumed: 40x the track speed; faster means the step diverged"}
   projection_tolerance: {value: 1.0e-12, unit: m, source: "assumed: 1e4 x below the required pin gap 1e-8 m; one or two Newton iterations reach it"}
   projection_iterations: {value: 10, unit: "-", source: "assumed: the quasi-Newton projection gains ~3 digits per iteration; 10 unconverged means divergence"}
+  event_substeps: {value: 1, unit: "-", source: "assumed: off (every step at dt); 8 with event_kink 500 N gives the dynamic correction of a uniform dt / 8 run to 0.3 % for 2x the steps (bench/bench_onset_substep.py)"}
+  event_kink: {value: 500.0, unit: N, source: "derived: bench/bench_onset_substep.py: 250 N gives the same dynamic correction to the printed digit, 2000 N misses the plate overhang root's"}
 
 drive:
   sprocket_speed: {value: 4.0, unit: rad/s, source: "assumed: 1.17 m/s = 4.2 km/h, an excavator's high travel speed range (paper does not give speed)"}

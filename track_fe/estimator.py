@@ -59,6 +59,7 @@ from track_fe.link_loads import (
     block_from_loads,
     block_from_state,
     classify_loads,
+    step_of_rows,
 )
 from track_fe.streaming import START_CONTINUE, START_REST, START_STATIC, BlockOutput, ModalState, advance_block
 from track_fe.stress import measures
@@ -112,7 +113,7 @@ class StressEstimator:
         W = self._tables.rail.shape[2]
         psi = np.ascontiguousarray(link.stress_shapes.reshape(self._m, -1))
         c = self._coefficients(self.step_dt)
-        self._F = ModalState(c, c, self._w2, psi, np.zeros(shape), np.zeros(shape), np.zeros(shape))
+        self._F = ModalState(c, c, c, self._w2, psi, np.zeros(shape), np.zeros(shape), np.zeros(shape))
         self._O = BlockOutput(np.zeros((self.n_groups, self.links.size, W)),
                               np.zeros((self.n_groups, self.links.size, 6 * self._n_mon)),
                               np.zeros((self.links.size, self._n_mon)), np.zeros((self.links.size, self._n_mon)),
@@ -127,6 +128,7 @@ class StressEstimator:
 
     def _coefficients(self, h: float) -> np.ndarray:
         """(8, groups x links x modes) recursion coefficients of an interval h, cached."""
+        h = float(f"{h:.12g}")                                 # one entry per interval, whatever its rounding
         c = self._coef.get(h)
         if c is None:
             c8 = recursion_coefficients(self.link.omega, self.zeta, h)                  # (8, m)
@@ -157,9 +159,10 @@ class StressEstimator:
         """Of the last block, per (monitored link, monitored point): the largest |von Mises of the
         stress - von Mises of its quasi-static part H^T f| over its steps (Pa) and the step where
         it occurred (the dynamic part of the stress; see :mod:`track_fe.streaming`)."""
-        B = self._last[0] if self._last is not None else None
-        first = (self._last_step or 0) - (B.n_steps - 1 if B is not None else 0)
-        return self._O.dyn.copy(), self._O.dyn_k + first
+        if self._last is None:
+            return self._O.dyn.copy(), self._O.dyn_k.copy()
+        n, row_step = step_of_rows(self._last[0].divisions)
+        return self._O.dyn.copy(), row_step[self._O.dyn_k] + (self._last_step - n + 1)
 
     @property
     def p(self) -> np.ndarray | None:
@@ -215,8 +218,15 @@ class StressEstimator:
             self.duplicates += 1                               # the same instant again: nothing advances
             return self._last_out[1]
         self._check(B)
-        start, h = self._interval(step - B.n_steps + 1, expected)
-        F = self._F._replace(c_first=self._coefficients(h))
+        n_steps, _ = step_of_rows(B.divisions)
+        sub = np.unique(B.divisions[B.divisions > 1])
+        if sub.size > 1:
+            raise ValueError(f"LinkLoads: sub-steps of different lengths in one block (divisions {sub.tolist()})")
+        start, h = self._interval(step - n_steps + 1, expected)
+        if start == START_CONTINUE:
+            h -= self.step_dt * (1.0 - 1.0 / int(B.divisions[0]))  # the first row may be a sub-step
+        c_sub = self._coefficients(self.step_dt / int(sub[0])) if sub.size else self._F.c_step
+        F = self._F._replace(c_first=self._coefficients(h), c_sub=c_sub)
         bad = advance_block(self._tables, B, F, self._O, self._chain_of, self._link_of, self.gravity, self.groups,
                             start)
         if bad:

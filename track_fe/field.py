@@ -84,7 +84,7 @@ def last_step(B: LoadBlock) -> LoadBlock:
     hi = int(B.contact_end[-1])
     return B._replace(kin=B.kin[-1:], pin=B.pin[-1:], contact_end=np.array([hi - lo], dtype=np.int64),
                       contact_link=B.contact_link[lo:hi], contact_partner=B.contact_partner[lo:hi],
-                      contact=B.contact[lo:hi])
+                      contact=B.contact[lo:hi], divisions=B.divisions[-1:])
 
 
 def _key(link: LinkModel) -> str:

@@ -30,8 +30,8 @@ import numpy as np
 from track_core.contract import DEFAULT_NUMBERING, GROUND, SPROCKET, BodyNumbering
 from track_sim._jit import leaf
 
-__all__ = ["LOAD_GROUPS", "STATIC_GROUPS", "LoadTables", "LoadBlock", "block_from_loads", "block_from_state",
-           "classify_loads", "accumulate_step", "bearing_angle"]
+__all__ = ["LOAD_GROUPS", "STATIC_GROUPS", "LoadTables", "LoadBlock", "step_of_rows", "block_from_loads",
+           "block_from_state", "classify_loads", "accumulate_step", "bearing_angle"]
 
 LOAD_GROUPS = ("roller", "ground", "sprocket", "joint", "inertia", "centrifugal", "gravity")
 """Force groups: roller (rollers 5-12 and idler 4 on the running surface), ground (1, grouser
@@ -83,10 +83,25 @@ class LoadBlock(NamedTuple):
     contact_link: np.ndarray    # (n_c,) link of each contact
     contact_partner: np.ndarray
     contact: np.ndarray         # (n_c, 4) px py (link frame) fx fy (ground frame)
+    divisions: np.ndarray       # (n_steps,) 1: a step of dt; K: one of the K sub-steps (dt / K) of a redone step
 
     @property
     def n_steps(self) -> int:
+        """Rows of the block: integration steps and sub-steps."""
         return int(self.kin.shape[0])
+
+
+def step_of_rows(divisions: np.ndarray) -> tuple[int, np.ndarray]:
+    """(steps of dt the block spans, per row the step it ends in counted from 0) of a block's
+    ``divisions``; ValueError unless they are whole steps (K rows of dt / K for each redone step)."""
+    div = np.asarray(divisions, dtype=np.int64)
+    if div.size and div.min() < 1:
+        raise ValueError("LinkLoads: divisions must be >= 1")
+    ends = np.cumsum(1.0 / div) if div.size else np.zeros(0)
+    n = int(round(ends[-1])) if div.size else 0
+    if div.size and abs(ends[-1] - n) > 1e-6:
+        raise ValueError(f"LinkLoads: divisions {div.tolist()[:12]} do not make whole steps")
+    return n, np.ceil(ends - 1e-9).astype(np.int64) - 1
 
 
 def block_from_loads(loads: dict) -> LoadBlock:
@@ -96,9 +111,14 @@ def block_from_loads(loads: dict) -> LoadBlock:
     kin = np.stack([np.asarray(loads[k], dtype=float).reshape(n_steps, n) for k in _KIN], axis=-1)
     pin = np.stack([np.asarray(loads[k], dtype=float).reshape(n_steps, n) for k in _PIN], axis=-1)
     contact = np.column_stack([np.asarray(loads[k], dtype=float) for k in ("px", "py", "fx", "fy")])
+    div = np.ascontiguousarray(loads.get("divisions", ()), dtype=np.int64)
+    if div.size == 0:
+        div = np.ones(n_steps, dtype=np.int64)                 # no sub-steps (older recordings: no field)
+    elif div.size != n_steps:
+        raise ValueError(f"LinkLoads: {div.size} divisions for n_steps {n_steps}")
     return LoadBlock(ids, kin, pin, np.ascontiguousarray(loads["contact_end"], dtype=np.int64),
                      np.ascontiguousarray(loads["contact_link_id"], dtype=np.int64),
-                     np.ascontiguousarray(loads["contact_partner_id"], dtype=np.int64), contact.reshape(-1, 4))
+                     np.ascontiguousarray(loads["contact_partner_id"], dtype=np.int64), contact.reshape(-1, 4), div)
 
 
 def block_from_state(bodies: dict, contacts: dict, joints: dict, numbering: BodyNumbering = DEFAULT_NUMBERING
@@ -125,7 +145,8 @@ def block_from_state(bodies: dict, contacts: dict, joints: dict, numbering: Body
     contact = np.column_stack([np.asarray(contacts.get(k, ()), dtype=float) for k in ("px", "py", "fx", "fy")])
     link_id = np.ascontiguousarray(contacts.get("link_id", ()), dtype=np.int64)
     return LoadBlock(links, kin, pin, np.array([link_id.size], dtype=np.int64), link_id,
-                     np.ascontiguousarray(contacts.get("partner_id", ()), dtype=np.int64), contact.reshape(-1, 4))
+                     np.ascontiguousarray(contacts.get("partner_id", ()), dtype=np.int64), contact.reshape(-1, 4),
+                     np.ones(1, dtype=np.int64))
 
 
 # ---- numpy reading ------------------------------------------------------------------------------------

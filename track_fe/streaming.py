@@ -6,8 +6,9 @@ Per step k of the block and per monitored link (and load group, when groups are 
 1. the loads of the step projected on the unit-load tables (:func:`track_fe.link_loads.accumulate_step`):
    modal forces p (first n_modes entries) and static stresses H^T f (the rest);
 2. the exact first-order-hold recursion of each mode (:mod:`track_fe.duhamel`, coefficients of
-   the step length; of the first interval's own length for step 0, or the static start
-   q = p / omega^2, q' = 0 when the filters (re)start there);
+   the step length, or of the sub-step's for the sub-steps of a step redone at a contact event
+   (``divisions`` K > 1: dt / K); of the first interval's own length for step 0, or the static
+   start q = p / omega^2, q' = 0 when the filters (re)start there);
 3. the mode-acceleration stress sigma = H^T f + Psi^T (q - p / omega^2) at the monitored points,
    and its von Mises stress, whose maximum over the block is kept (the interval's peak), and the
    largest dynamic correction |vM(sigma) - vM(H^T f)| (the von Mises stress less that of the
@@ -41,6 +42,7 @@ class ModalState(NamedTuple):
 
     c_first: np.ndarray     # (8, G L m) recursion coefficients of the block's first interval
     c_step: np.ndarray      # (8, G L m) coefficients of one integration step
+    c_sub: np.ndarray       # (8, G L m) coefficients of one sub-step of the block's redone steps (dt / K)
     w2: np.ndarray          # (m,) omega^2
     psi: np.ndarray         # (m, 6 n_mon) stress shapes
     q: np.ndarray           # (G, L, m) modal coordinates
@@ -135,6 +137,8 @@ def advance_block(T, B, F, out, chain_of, link_of, gravity, per_group, start):
             return bad
         if k == 0:
             _filter_step(F, out.acc, F.c_first, start)
+        elif B.divisions[k] > 1:
+            _filter_step(F, out.acc, F.c_sub, START_CONTINUE)
         else:
             _filter_step(F, out.acc, F.c_step, START_CONTINUE)
         _stress(F, out, total, qs, qd, k)

@@ -58,6 +58,12 @@ VEHICLE_SCHEMA = {
                                       doc="position projection: iterate until every constraint |C| < this"),
         "projection_iterations": Param(int, "-", ge=1, le=100,
                                        doc="position projection: more Newton iterations than this diverged"),
+        "event_substeps": Param(int, "-", ge=1, le=64,
+                                doc="a step at a contact event is redone as this many sub-steps (1: never; "
+                                    "track_sim.events)"),
+        "event_kink": Param(float, "N", ge=0.0, le=1.0e6,
+                            doc="also a contact event: a link's contact-force sum or front-pin force leaves the "
+                                "line through the last two instants by more than this (0: not checked)"),
     },
     "drive": {
         "sprocket_speed": Param(float, "rad/s", ge=0.0, le=50.0,

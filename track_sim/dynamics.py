@@ -38,7 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
-from track_sim import banded, contact, joints, slides
+from track_sim import banded, contact, events, joints, slides
 from track_sim._jit import leaf
 from track_sim.drive import drive_advance, drive_targets
 from track_sim.model import (
@@ -50,11 +50,13 @@ from track_sim.model import (
     P_DRAWEPS,
     P_GRAVITY,
     P_INV0,
+    P_KINK,
     P_LOADX,
     P_LOADY,
     P_MAXIT,
     P_MAXPEN,
     P_MAXSPEED,
+    P_SUBSTEPS,
     P_TEETH,
     P_TOL,
 )
@@ -68,7 +70,9 @@ STATUS_NAMES = ("ok", "nan", "penetration", "speed", "constraint projection", "s
 # integer counters: step, status, status body, status partner, skip count, first skip step,
 # first skip body, projection iterations (total), max iterations in one step
 I_STEP, I_STATUS, I_BODY, I_PARTNER, I_SKIPS, I_SKIP_STEP, I_SKIP_BODY, I_ITERS, I_MAXITERS = range(9)
-N_COUNTERS = 9
+# contact events (track_sim.events): instants in S.hist (0-2), steps redone as sub-steps
+I_HIST, I_REDONE = 9, 10
+N_COUNTERS = 11
 # float scalars: time, dt, status value, max constraint violation after projection (this run)
 F_T, F_DT, F_VALUE, F_MAXVIOL = range(4)
 N_SCALARS = 4
@@ -334,8 +338,9 @@ def _account(M, S, n, h, p):
 
 
 @leaf
-def _record(M, S, R, n):
-    """Append this instant to the step record R (if it has room; see StepRecord)."""
+def _record(M, S, R, n, div):
+    """Append this instant to the step record R (if it has room; see StepRecord); ``div``: 1 for a
+    step of dt, K for a sub-step of dt / K."""
     k = R.count[0]
     if k >= R.links.shape[0]:
         return
@@ -357,68 +362,110 @@ def _record(M, S, R, n):
         R.contact_vals[c0 + c, 0], R.contact_vals[c0 + c, 1] = cb * rx + sb * ry, -sb * rx + cb * ry
         R.contact_vals[c0 + c, 2], R.contact_vals[c0 + c, 3] = S.cf[c, contact.CF_FX], S.cf[c, contact.CF_FY]
     R.contact_end[k] = c0 + m
+    R.divisions[k] = div
     R.count[0] = k + 1
 
 
+@leaf
+def _step(M, S, h, q0, vh, Q, tmp, C, rhs, cs, pw, tau, tau_d, tau_dd):
+    """One RATTLE step of length h from the current instant (see module doc), with its work and
+    dissipation accounted; the step counter is the caller's. Returns a status code."""
+    nb = M.W.shape[0]
+    nd = M.db.shape[0]
+    q, v, a, W, ints, flts = S.q, S.v, S.a, M.W, S.ints, S.flts
+    t1 = flts[F_T] + h
+    for b in range(nb):  # half kick, drift
+        for k in range(3):
+            q0[b, k] = q[b, k]
+            vh[b, k] = v[b, k] + 0.5 * h * a[b, k]
+            q[b, k] = q[b, k] + h * vh[b, k]
+    drive_advance(S.drive, M.profile, t1, h)
+    drive_targets(S.drive, nd, tau, tau_d, tau_dd)
+    joints.trig(q, cs)
+    converged, err = _project_positions(M, S, cs, tau, C, tmp)
+    flts[F_T] = t1
+    if not converged:
+        st = _check(M, S, 0)
+        if st != S_OK:
+            return st
+        ints[I_STATUS] = S_PROJECTION
+        ints[I_BODY] = -1
+        flts[F_VALUE] = err
+        return S_PROJECTION
+    for b in range(nb):  # exact RATTLE half-step velocity
+        for k in range(3):
+            vh[b, k] = (q[b, k] - q0[b, k]) / h
+    st = _factor_and_collect(M, S, cs)  # Jacobian, factor, contacts at q1
+    if st != S_OK:
+        return st
+    n = S.ncont[0]
+    for b in range(nb):  # predictor velocity for the velocity-dependent forces
+        for k in range(3):
+            v[b, k] = vh[b, k] + 0.5 * h * a[b, k]
+    applied_forces(M, S, n, Q)
+    for b in range(nb):  # second half kick
+        for k in range(3):
+            v[b, k] = vh[b, k] + 0.5 * h * W[b, k] * Q[b, k]
+    _project_velocities(M, S, tau_d, C, rhs, tmp)
+    applied_forces(M, S, n, Q)  # consistent accelerations, multipliers and forces of (q1, v1)
+    accelerations(M, S, cs, Q, tau_dd, rhs, tmp)
+    st = _check(M, S, n)
+    if st != S_OK:
+        return st
+    _account(M, S, n, h, pw)
+    return S_OK
+
+
 @njit(cache=True)
-def advance(nsteps, M, S, R):
+def advance(nsteps, M, S, R, B):
     """Integrate ``nsteps`` RATTLE steps in place (see module doc), accounting work and
     dissipation (``S.work``) and recording each step into ``R`` (a StepRecord; one with no room
-    records nothing). Returns a status code (``S_OK`` or the divergence that stopped it;
-    ``S.ints``/``S.flts`` say where)."""
+    records nothing). With ``P_SUBSTEPS`` K > 1, a step at a contact event
+    (:func:`track_sim.events.redo`) is integrated again from its start (saved in ``B``, a
+    StateArrays of the same shapes) as K sub-steps of dt / K, each recorded; the step counter
+    and the clock still advance by one step of dt. Returns a status code (``S_OK`` or the
+    divergence that stopped it; ``S.ints``/``S.flts`` say where)."""
     nb = M.W.shape[0]
     nd = M.db.shape[0]
     nr = S.lam.shape[0]
-    q, v, a, W, ints, flts = S.q, S.v, S.a, M.W, S.ints, S.flts
+    ints, flts = S.ints, S.flts
     h = flts[F_DT]
     q0, vh, Q, tmp = np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3))
     C, rhs = np.empty(nr), np.empty(nr)
     cs = np.empty((nb, 2))
     pw = np.empty(N_WORK)
     tau, tau_d, tau_dd = np.zeros(max(nd, 1)), np.zeros(max(nd, 1)), np.zeros(max(nd, 1))
+    K = int(M.par[P_SUBSTEPS])
+    kink = M.par[P_KINK]
+    cur = np.zeros((M.links.shape[0], 4))
+    pa, pb = np.empty(S.ci.shape[0], np.int64), np.empty(S.ci.shape[0], np.int64)
     for _ in range(nsteps):
-        t1 = flts[F_T] + h
-        for b in range(nb):  # half kick, drift
-            for k in range(3):
-                q0[b, k] = q[b, k]
-                vh[b, k] = v[b, k] + 0.5 * h * a[b, k]
-                q[b, k] = q[b, k] + h * vh[b, k]
-        drive_advance(S.drive, M.profile, t1, h)
-        drive_targets(S.drive, nd, tau, tau_d, tau_dd)
-        joints.trig(q, cs)
-        converged, err = _project_positions(M, S, cs, tau, C, tmp)
-        flts[F_T] = t1
+        if K > 1:
+            events.save(S, B)
         ints[I_STEP] += 1
-        if not converged:
-            st = _check(M, S, 0)
-            if st != S_OK:
-                return st
-            ints[I_STATUS] = S_PROJECTION
-            ints[I_BODY] = -1
-            flts[F_VALUE] = err
-            return S_PROJECTION
-        for b in range(nb):  # exact RATTLE half-step velocity
-            for k in range(3):
-                vh[b, k] = (q[b, k] - q0[b, k]) / h
-        st = _factor_and_collect(M, S, cs)  # Jacobian, factor, contacts at q1
+        st = _step(M, S, h, q0, vh, Q, tmp, C, rhs, cs, pw, tau, tau_d, tau_dd)
         if st != S_OK:
             return st
-        n = S.ncont[0]
-        for b in range(nb):  # predictor velocity for the velocity-dependent forces
-            for k in range(3):
-                v[b, k] = vh[b, k] + 0.5 * h * a[b, k]
-        applied_forces(M, S, n, Q)
-        for b in range(nb):  # second half kick
-            for k in range(3):
-                v[b, k] = vh[b, k] + 0.5 * h * W[b, k] * Q[b, k]
-        _project_velocities(M, S, tau_d, C, rhs, tmp)
-        applied_forces(M, S, n, Q)  # consistent accelerations, multipliers and forces of (q1, v1)
-        accelerations(M, S, cs, Q, tau_dd, rhs, tmp)
-        st = _check(M, S, n)
-        if st != S_OK:
-            return st
-        _account(M, S, n, h, pw)
-        _record(M, S, R, n)
+        if K > 1:
+            events.link_forces(M, S, R.front_joint, cur)
+            if events.redo(M, S, B, R.front_joint, kink, ints[I_HIST], cur, pa, pb):
+                events.restore(S, B)
+                ints[I_STEP] += 1
+                ints[I_REDONE] += 1
+                t0 = flts[F_T]
+                for _j in range(K):
+                    st = _step(M, S, h / K, q0, vh, Q, tmp, C, rhs, cs, pw, tau, tau_d, tau_dd)
+                    if st != S_OK:
+                        return st
+                    _record(M, S, R, S.ncont[0], K)
+                flts[F_T] = t0 + h  # the step grid stays exact
+                events.link_forces(M, S, R.front_joint, cur)
+            else:
+                _record(M, S, R, S.ncont[0], 1)
+            events.push_history(S, cur)
+            ints[I_HIST] = min(ints[I_HIST] + 1, 2)
+        else:
+            _record(M, S, R, S.ncont[0], 1)
     return S_OK
 
 

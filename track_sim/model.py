@@ -75,7 +75,9 @@ P_LOADX = 41  # point of the external chassis load, chassis frame (m)
 P_LOADY = 42
 P_TX0 = 43  # terrain lookup: x of the first bin (m)
 P_TYMAX = 44  # terrain: highest point of ground and stones (m)
-N_PAR = 45
+P_SUBSTEPS = 45  # contact events (track_sim.events): a step at one is redone as this many sub-steps (1: never)
+P_KINK = 46  # a link force leaving the line through the last two instants by more than this is one (N; 0: off)
+N_PAR = 47
 
 # ---- layout of the drive state vector `drive` ----
 D_MODE = 0  # 0 hold, 1 profile (cosine ramps, ModelArrays.profile), 2 follow command with bounded acceleration
@@ -148,12 +150,15 @@ class StateArrays(NamedTuple):
     flts: np.ndarray       # float scalars (track_sim.dynamics F_*)
     work: np.ndarray       # (N_ENERGY,) work and dissipation integrals, layout E_* (track_sim.dynamics)
     ext: np.ndarray        # (3,) external wrench on the chassis, chassis frame: fx, fy (N) at P_LOADX/Y, mz (N m)
+    hist: np.ndarray       # (2, n_links, 4) contact events (track_sim.events): per link the contact-force sum
+    #                        and front-pin force (x, y) of the last two instants, row 1 the latest
 
 
 class StepRecord(NamedTuple):
     """Per-step buffers the kernel fills while it integrates (a block of steps between two
-    samples): what the link FE needs at every integration step. Sized by the caller; a kernel
-    call records at most ``links.shape[0]`` steps."""
+    samples): what the link FE needs at every integration step, and at every sub-step of a step
+    redone at a contact event (:mod:`track_sim.events`). Sized by the caller; a kernel call
+    records at most ``links.shape[0]`` rows."""
 
     count: np.ndarray          # (1,) steps recorded
     front_joint: np.ndarray    # (n_links,) index of each link's front-pin joint (body_i = the link)
@@ -161,6 +166,7 @@ class StepRecord(NamedTuple):
     contact_end: np.ndarray    # (cap,) contacts recorded after each step (cumulative)
     contact_ids: np.ndarray    # (cap_c, 2) link, partner (paper body ids)
     contact_vals: np.ndarray   # (cap_c, 4) px py (link frame), fx fy (on the link, ground frame)
+    divisions: np.ndarray      # (cap,) per row: 1 = a step of dt, K = one of the K sub-steps (dt / K) of a redone step
 
 
 @dataclass

@@ -24,7 +24,7 @@ from track_sim import derived, slides
 from track_sim import dynamics as dyn
 from track_sim.contact import CF_DELTA, CF_K
 from track_sim.drive import drive_command_acc
-from track_sim.model import D_ACC, D_AMAX, D_CMD, D_MODE, D_OMEGA, D_W0
+from track_sim.model import D_ACC, D_AMAX, D_CMD, D_MODE, D_OMEGA, D_W0, P_SUBSTEPS
 from track_sim.system import MultibodySystem, step_record
 from track_sim.vehicle import Vehicle
 
@@ -113,6 +113,17 @@ class Simulator:
     @property
     def step(self) -> int:
         return self.system.step
+
+    @property
+    def event_substeps(self) -> int:
+        """K: a step at a contact event is redone as K sub-steps of dt / K (1: never;
+        :mod:`track_sim.events`, ``simulation.event_substeps``)."""
+        return max(1, int(self.system.model_arrays.par[P_SUBSTEPS]))
+
+    @property
+    def redone_steps(self) -> int:
+        """Steps redone as sub-steps since the settled start."""
+        return int(self.system.ints[dyn.I_REDONE])
 
     @property
     def settled(self) -> bool:
@@ -254,7 +265,7 @@ class Simulator:
         if settle and not self.settled:
             self.settle()
         every = max(int(every), 1)
-        rec = step_record(self.vehicle.model, every) if record else None
+        rec = step_record(self.vehicle.model, every * self.event_substeps) if record else None
         end = self.step + int(round(duration / self._dt))
         while self.step < end:
             n = min(every - self.step % every, end - self.step)
@@ -294,7 +305,8 @@ class Simulator:
         if c >= rec.contact_ids.shape[0]:
             raise RuntimeError(f"step record: more than {rec.contact_ids.shape[0]} contacts in {k} steps")
         vals = rec.links[:k]
-        out = {"n_steps": k, "dt": self._dt, "link_id": self.vehicle.link_ids.copy()}
+        out = {"n_steps": k, "dt": self._dt, "divisions": rec.divisions[:k].astype(np.uint8),
+               "link_id": self.vehicle.link_ids.copy()}
         out.update({key: np.ascontiguousarray(vals[:, :, i]).ravel() for i, key in enumerate(LOAD_KEYS)})
         out["contact_end"] = rec.contact_end[:k].astype(np.uint32)
         out["contact_link_id"] = rec.contact_ids[:c, 0].astype(np.uint16)

@@ -44,8 +44,10 @@ class MultibodySystem:
         self.flts[dyn.F_DT] = dt
         self.work = np.zeros(dyn.N_ENERGY)
         self.ext = np.zeros(3)
+        self.hist = np.zeros((2, model.links.shape[0], 4))
         self.arrays = StateArrays(**{k: getattr(self, k) for k in _STATE_KEYS})  # the same arrays, for the kernels
         self.model_arrays = model.arrays
+        self.saved = StateArrays(**{k: getattr(self, k).copy() for k in _STATE_KEYS})  # a step's start, to redo it
         self.no_record = step_record(model, 0)
         self.prepare()
 
@@ -61,7 +63,8 @@ class MultibodySystem:
         :func:`step_record`); raises :class:`SimulationDiverged` on a diverging step."""
         if nsteps <= 0:
             return
-        st = dyn.advance(int(nsteps), self.model_arrays, self.arrays, self.no_record if record is None else record)
+        st = dyn.advance(int(nsteps), self.model_arrays, self.arrays, self.no_record if record is None else record,
+                         self.saved)
         if st != dyn.S_OK:
             self._raise(st)
 
@@ -148,4 +151,5 @@ def step_record(model: Model, steps: int, contacts_per_step: int = 256) -> StepR
         raise ValueError("a link without a front-pin joint: not a closed chain")
     cap = int(steps) * contacts_per_step
     return StepRecord(np.zeros(1, np.int64), front, np.zeros((int(steps), links.shape[0], 8)),
-                      np.zeros(int(steps), np.int64), np.zeros((cap, 2), np.int64), np.zeros((cap, 4)))
+                      np.zeros(int(steps), np.int64), np.zeros((cap, 2), np.int64), np.zeros((cap, 4)),
+                      np.ones(int(steps), np.int64))

@@ -54,6 +54,7 @@ from track_sim.model import (
     P_GY,
     P_INV0,
     P_KG,
+    P_KINK,
     P_KR,
     P_KS,
     P_LAW,
@@ -71,6 +72,7 @@ from track_sim.model import (
     P_RAILY,
     P_RSEAT,
     P_SPROCKET_BODY,
+    P_SUBSTEPS,
     P_TEETH,
     P_TIPR,
     P_TOL,
@@ -328,6 +330,7 @@ def model_parameters(c, seat_radius: float) -> np.ndarray:
     par[P_MAXIT] = s.projection_iterations
     par[P_MAXPEN] = s.max_penetration
     par[P_MAXSPEED] = s.max_speed
+    par[P_SUBSTEPS], par[P_KINK] = s.event_substeps, s.event_kink
     par[P_CONTACTS] = 1.0
     par[P_GROUND] = 1.0
     par[P_PITCH], par[P_PINY], par[P_RAILY], par[P_RAILH] = ch.pitch, ch.pin_y, ch.rail_y, ch.rail_half_length

@@ -3,13 +3,16 @@
 # equations at the simulation's own step. Published with the state messages of the same instant
 # (same step and stamp). Per (sub-step, link) arrays are sub-step-major: entry s * len(link_id) + i
 # is link link_id[i] at sub-step s (s = 0 .. n_steps - 1; sub-step n_steps - 1 is this instant).
+# A sub-step is an integration step of dt, or, where the simulation redid a step at a contact event
+# (vehicle.yaml simulation.event_substeps K > 1), one of that step's K sub-steps of dt / K.
 # Floats are 32-bit (this stream carries n_steps times the state's size).
 # Frames as in BodyStates and ContactForces (ground frame; px, py in the link frame).
 std_msgs/Header header
 uint64 step                   # integration step index of this instant (the last sub-step)
 uint64 run_id                 # the run this message belongs to: track-twin up draws one per run and hands it to its nodes, whose subscribers use that run's messages only; 0 = not set (simulate, a node started alone)
-uint32 n_steps                # integration steps in this block
+uint32 n_steps                # sub-steps in this block
 float64 dt                    # s, integration step
+uint8[] divisions             # per sub-step: 1 = a step of dt, K = one of the K sub-steps of dt / K of a redone step (they come K in a row); empty = all 1
 uint16[] link_id              # the chain's links in chain order (13, 14, ...)
 float32[] theta               # rad, link angle, per (sub-step, link)
 float32[] omega               # rad/s

@@ -1,0 +1,145 @@
+"""Event sub-stepping (track_sim.events): the kernel's redo of a step at a contact event against the
+same redo done step by step from Python with the plain kernel (saved state, a step, the criterion
+in numpy, restore, K sub-steps), and the estimator's per-row intervals against feeding every row as
+its own step of the right length."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from track_fe import LinkModel, StressEstimator
+from track_fe.link_loads import step_of_rows
+from track_sim import Simulator, Vehicle
+from track_sim import dynamics as dyn
+from track_sim.model import P_KINK, P_SUBSTEPS
+from track_sim.system import step_record
+
+K, KINK = 8, 500.0
+
+
+@pytest.fixture(scope="module")
+def driving(config_dir):
+    """A simulator of the default vehicle driving at speed (plain steps), and its state then."""
+    sim = Simulator(Vehicle.from_yaml(config_dir / "vehicle.yaml"))
+    sim.settle()
+    sim.advance(int(round(4.0 / sim.dt)))
+    return sim, sim.state_copy()
+
+
+def _codes(s) -> np.ndarray:
+    n = int(s.ncont[0])
+    return np.sort(s.ci[:n, 0] * 4096 + s.ci[:n, 1])
+
+
+def _forces(s, rec) -> np.ndarray:
+    """Per link the contact-force sum and the front-pin force (x, y) now, (n_links, 4)."""
+    m = s.model
+    n = int(s.ncont[0])
+    out = np.zeros((m.links.size, 4))
+    li = s.ci[:n, 0] - m.links[0]
+    np.add.at(out[:, 0], li, s.cf[:n, 10])
+    np.add.at(out[:, 1], li, s.cf[:n, 11])
+    rows = m.jrow[rec.front_joint]
+    out[:, 2], out[:, 3] = -s.lam[rows], -s.lam[rows + 1]
+    return out
+
+
+def _python_redo(sim, start, n_steps):
+    """The method written out with the plain kernel: returns the per-row link records, the rows'
+    divisions and the number of redone steps."""
+    s = sim.system
+    s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = 1.0, 0.0
+    sim.restore(start)
+    dt = s.dt
+    rec1, reck = step_record(s.model, 1), step_record(s.model, K)
+    rows, divs, hist, redone = [], [], [], 0
+    for _ in range(n_steps):
+        saved, step0, t0, codes0 = s.state_copy(), s.step, s.t, _codes(s)
+        rec1.count[0] = 0
+        s.advance(1, rec1)
+        cur = _forces(s, rec1)
+        change = not np.array_equal(_codes(s), codes0)
+        if len(hist) == 2:
+            change = change or float(np.abs(cur - 2 * hist[1] + hist[0]).max()) > KINK
+        if change:
+            s.restore(saved)
+            s.flts[dyn.F_DT] = dt / K
+            reck.count[0] = 0
+            s.advance(K, reck)
+            s.flts[dyn.F_DT], s.flts[dyn.F_T], s.ints[dyn.I_STEP] = dt, t0 + dt, step0 + 1
+            rows.append(reck.links[:K].copy())
+            divs += [K] * K
+            cur = _forces(s, reck)
+            redone += 1
+        else:
+            rows.append(rec1.links[:1].copy())
+            divs.append(1)
+        hist = [*hist[-1:], cur]
+    return np.concatenate(rows), np.array(divs), redone
+
+
+def test_kernel_redoes_the_steps_a_python_redo_does(driving):
+    sim, start = driving
+    s = sim.system
+    n_steps = 500
+    ref_rows, ref_div, ref_redone = _python_redo(sim, start, n_steps)
+    q_ref, v_ref, work_ref = s.q.copy(), s.v.copy(), s.work.copy()
+    assert 5 <= ref_redone < n_steps // 2          # the window holds events, and not only events
+
+    s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = K, KINK
+    try:
+        sim.restore(start)
+        s.ints[dyn.I_HIST] = 0                       # the history starts here, as in the Python loop
+        rec = step_record(s.model, n_steps * K)
+        s.advance(n_steps, rec)
+        k = int(rec.count[0])
+        assert int(s.ints[dyn.I_REDONE]) == ref_redone
+        assert s.step == start["ints"][dyn.I_STEP] + n_steps
+        assert s.t == pytest.approx(start["flts"][dyn.F_T] + n_steps * s.dt, abs=1e-12)
+        np.testing.assert_array_equal(rec.divisions[:k], ref_div)
+        np.testing.assert_allclose(rec.links[:k], ref_rows, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(s.q, q_ref, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(s.v, v_ref, rtol=1e-12, atol=1e-10)
+        np.testing.assert_allclose(s.work, work_ref, rtol=1e-10, atol=1e-9)
+    finally:
+        s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = 1.0, 0.0
+
+
+def test_rows_of_a_redone_step_reach_the_filters_at_their_own_interval(driving, config_dir):
+    """A block with sub-steps into the product estimator (step_dt = dt, per-row divisions) equals
+    the same rows fed one by one to an estimator whose unit step is dt / K."""
+    sim, start = driving
+    s = sim.system
+    s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = K, KINK
+    try:
+        sim.restore(start)
+        blocks = []
+        for snap in sim.run(0.2, every=10, record=True):
+            blocks.append((snap.loads, snap.step))
+    finally:
+        s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = 1.0, 0.0
+    divs = np.concatenate([b["divisions"] for b, _ in blocks])
+    assert (divs == K).any() and (divs == 1).any()
+    link = LinkModel.from_yaml(config_dir / "link_fe.yaml")
+    dt = sim.dt
+    block_est = StressEstimator(link, links=[13, 30], dt=10 * dt, step_dt=dt)
+    row_est = StressEstimator(link, links=[13, 30], dt=10 * dt, step_dt=dt / K)
+    fine = (blocks[0][1] - 10) * K                # the fine-grid index of the instant before the first block
+    for loads, step in blocks:
+        out = block_est.update_block(loads, step)
+        n, row_step = step_of_rows(loads["divisions"])
+        assert n == 10 and row_step[-1] == 9
+        nl = loads["link_id"].size
+        ends = np.asarray(loads["contact_end"])
+        for r, d in enumerate(np.asarray(loads["divisions"], dtype=int)):
+            lo = 0 if r == 0 else int(ends[r - 1])
+            one = {"n_steps": 1, "dt": dt / K, "link_id": loads["link_id"], "contact_end": np.array([ends[r] - lo]),
+                   **{k: np.asarray(loads[k])[r * nl:(r + 1) * nl] for k in
+                      ("theta", "omega", "ax", "ay", "alpha", "pin_fx", "pin_fy", "pin_torque")},
+                   **{k: np.asarray(loads[k])[lo:ends[r]] for k in
+                      ("contact_link_id", "contact_partner_id", "px", "py", "fx", "fy")}}
+            fine += K // d
+            ref = row_est.update_block(one, fine)
+        np.testing.assert_allclose(out["von_mises"], ref["von_mises"], rtol=1e-9, atol=1.0)
+    assert block_est.restarts == row_est.restarts == 0 and block_est.lost_samples == 0
