@@ -1,7 +1,8 @@
 """Convergence of the dynamic part of the link stresses over one track revolution.
 
     .venv/bin/python bench/bench_convergence.py [--dts 4e-4,2e-4,1e-4,5e-5] [--modes 20,40,80]
-        [--law linear|hunt_crossley|both] [--sampling 2,4,8] [--duration S] [--json OUT [--merge]]
+        [--law linear|hunt_crossley|both] [--sampling 2,4,8] [--substeps K [--kink N]] [--duration S]
+        [--json OUT [--merge]]
 
 For each contact law and integration step dt, the default vehicle is settled and driven for one
 revolution (``Vehicle.revolution_time``) with every step's link loads recorded; the blocks of steps
@@ -19,7 +20,12 @@ same simulation's loads, every K-th step only (K * dt apart, the forcing linear 
 feed one more estimator per mode count: if D with K = 8 at dt 5e-5 is D at dt 5e-5, a 4e-4 load
 sampling is enough and what dt buys is the simulation's loads; if it falls to D at dt 4e-4, the
 sampling is what matters. ``--merge`` keeps the rows of an existing ``--json`` file that this run
-does not recompute (same law and dt are replaced).
+does not recompute (same law, dt and sub-stepping are replaced).
+
+``--substeps K`` runs the simulation with contact-event sub-stepping (``simulation.event_substeps``
+K, ``event_kink`` ``--kink`` N; :mod:`track_sim.events`): a step at a contact event is redone as K
+sub-steps of dt / K and the filters get them (LinkLoads ``divisions``), as the product does. Its
+rows carry ``substeps`` and ``kink_N`` (1 and 0 for the plain rows).
 
 Nothing is tuned: the table is what the model gives. Timings are wall clock on this machine.
 """
@@ -49,15 +55,18 @@ from track_sim.simulator import LOAD_KEYS  # noqa: E402
 SAMPLE = 0.004  # s between published samples (250 Hz)
 
 
-def configs(law: str, tmp: Path) -> Path:
-    """A copy of config/ with contact.law set; returns the vehicle.yaml path."""
-    d = tmp / law
+def configs(law: str, tmp: Path, substeps: int = 1, kink: float = 0.0) -> Path:
+    """A copy of config/ with contact.law and the contact-event sub-stepping set (``substeps`` 1:
+    every step at dt; track_sim.events); returns the vehicle.yaml path."""
+    d = tmp / (law if substeps == 1 else f"{law}_k{substeps}_{kink:g}")
     d.mkdir(parents=True, exist_ok=True)
     for name in ("vehicle.yaml", "link_fe.yaml"):
         text = (REPO / "config" / name).read_text()
         if name == "vehicle.yaml":
             data = yaml.safe_load(text)
             data["contact"]["law"]["value"] = law
+            data["simulation"]["event_substeps"]["value"] = int(substeps)
+            data["simulation"]["event_kink"]["value"] = float(kink)
             text = yaml.safe_dump(data, sort_keys=False)
         (d / name).write_text(text)
     return d / "vehicle.yaml"
@@ -176,8 +185,8 @@ def run_case(vehicle: Path, dt: float, links: dict[int, LinkModel], duration: fl
         c = live.update(snap.bodies, snap.contacts, snap.joints, snap.step)
         live_peak = np.maximum(live_peak, c["von_mises"].reshape(-1, n_mon).max(axis=0))
     wall = time.perf_counter() - t0
-    out = {"dt": dt, "every": every, "wall_s": wall, "revolution_s": dur, "names": list(links[m0].monitored_names),
-           "modes": {}}
+    out = {"dt": dt, "every": every, "wall_s": wall, "redone": sim.redone_steps, "revolution_s": dur,
+           "names": list(links[m0].monitored_names), "modes": {}}
     for m, (dmax, step, link, peak) in best.items():
         out["modes"][m] = {"D_Pa": dmax.tolist(), "t_s": (step * dt).tolist(), "link": link.tolist(),
                            "peak_Pa": peak.tolist(), "f_max_hz": float(links[m].frequencies_hz[-1])}
@@ -246,6 +255,9 @@ def main() -> None:
                                                   "steps per sample)")
     ap.add_argument("--events", action="store_true", help="with --sampling: also every K-th step plus both steps "
                                                            "around each change of the contact set")
+    ap.add_argument("--substeps", type=int, default=1, help="contact-event sub-stepping: redo a step at a "
+                                                               "contact event as K sub-steps (track_sim.events)")
+    ap.add_argument("--kink", type=float, default=500.0, help="with --substeps: event_kink (N)")
     ap.add_argument("--json", default=None, help="write every figure to this file")
     ap.add_argument("--merge", action="store_true", help="keep the --json file's rows this run does not recompute")
     args = ap.parse_args()
@@ -261,21 +273,24 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
         for law in laws:
-            vehicle = configs(law, tmp)
+            kink = args.kink if args.substeps > 1 else 0.0
+            vehicle = configs(law, tmp, args.substeps, kink)
             links = {m: link_model(m, vehicle, tmp) for m in modes}
             rows = []
             for dt in dts:
                 rows.append(run_case(vehicle, dt, links, args.duration, sampling, args.events))
-                print(f"  {law} dt {dt:g}: {rows[-1]['wall_s']:.0f} s", flush=True)
+                rows[-1].update(substeps=args.substeps, kink_N=kink)
+                print(f"  {law} dt {dt:g}{f' + {args.substeps} sub-steps at events' if args.substeps > 1 else ''}: "
+                      f"{rows[-1]['wall_s']:.0f} s, {rows[-1]['redone']} steps redone", flush=True)
             results[law] = rows
             table(law, rows)
     if args.json and args.merge and Path(args.json).is_file():
         old = json.loads(Path(args.json).read_text())
         for law in ("linear", "hunt_crossley"):
-            new = {r["dt"] for r in results.get(law, [])}
-            kept = [r for r in old.get(law, []) if r["dt"] not in new]
+            new = {(r["dt"], r.get("substeps", 1)) for r in results.get(law, [])}
+            kept = [r for r in old.get(law, []) if (r["dt"], r.get("substeps", 1)) not in new]
             if kept or law in results:
-                results[law] = sorted(kept + results.get(law, []), key=lambda r: -r["dt"])
+                results[law] = sorted(kept + results.get(law, []), key=lambda r: (-r["dt"], r.get("substeps", 1)))
     if args.json:
         Path(args.json).write_text(json.dumps({"sample_s": SAMPLE, "config_sha256": config_digests(),
                                                "command": " ".join(["bench/bench_convergence.py", *sys.argv[1:]]),

@@ -33,7 +33,7 @@ mesh:
   intorder: {value: 4, unit: "-", source: "literature: lessons-fe, intorder 4 for 20-node bricks (3x3x3 Gauss, exact S2 mass on affine bricks)"}
 
 modal:
-  n_modes: {value: 20, unit: "-", source: "assumed: at least 12 (the paper shows six); 20 reach ~3.6 kHz, the rest enters through the mode-acceleration static term"}
+  n_modes: {value: 40, unit: "-", source: "derived: docs/convergence.json: 40 modes (up to 6.3 kHz, above the issue's 5 kHz) give the dynamic correction of 80 modes within 10 % at every monitored point; 20 (4.1 kHz) are 26 % low at the rail top (Hunt-Crossley, dt 2.5e-5 s)"}
   damping_ratio: {value: 0.01, unit: "-", source: "assumed: 1 % modal damping of a bolted steel assembly; the paper is undamped (0); see bench/bench_fe.py for the sensitivity"}
   shift_hz: {value: 10.0, unit: Hz, source: "assumed: numerical shift, far below the first elastic mode"}
 

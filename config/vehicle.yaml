@@ -17,7 +17,7 @@ simulation:
   max_speed: {value: 50.0, unit: m/s, source: "assumed: 40x the track speed; faster means the step diverged"}
   projection_tolerance: {value: 1.0e-12, unit: m, source: "assumed: 1e4 x below the required pin gap 1e-8 m; one or two Newton iterations reach it"}
   projection_iterations: {value: 10, unit: "-", source: "assumed: the quasi-Newton projection gains ~3 digits per iteration; 10 unconverged means divergence"}
-  event_substeps: {value: 1, unit: "-", source: "assumed: off (every step at dt); 8 with event_kink 500 N gives the dynamic correction of a uniform dt / 8 run to 0.3 % for 2x the steps (bench/bench_onset_substep.py)"}
+  event_substeps: {value: 8, unit: "-", source: "derived: docs/convergence.json: dt 4e-4 s with 8 sub-steps at events (kink 500 N) gives the dynamic correction of a uniform dt 5e-5 s run to 0.3 % and within 10 % of dt 2.5e-5 s at every monitored point (Hunt-Crossley, 40 modes), for ~2x the steps of the plain run instead of 8x; 1 = off"}
   event_kink: {value: 500.0, unit: N, source: "derived: bench/bench_onset_substep.py: 250 N gives the same dynamic correction to the printed digit, 2000 N misses the plate overhang root's"}
 
 drive:
@@ -104,7 +104,7 @@ upper_roller:
   inertia: {value: 0.02, unit: kg m^2, source: "assumed: ~m r^2 / 2"}
 
 contact:
-  law: {value: linear, unit: "-", source: "seed: F = k delta + c delta' (eq. 1)"}
+  law: {value: hunt_crossley, unit: "-", source: "derived: docs/convergence.json: with the paper's linear law F = k delta + c delta' (eq. 1, selectable: linear) the force jumps by c delta' at contact onset and the dynamic correction does not converge even at dt 2.5e-5 s; with Hunt-Crossley (damping proportional to penetration) it does"}
   sprocket_damping_depth: {value: 7.0e-4, unit: m, source: "measured: median sprocket penetration while driving the default vehicle, 0.72 mm (linear law, 8 s): there Hunt-Crossley damping equals the paper's c"}
   roller_damping_depth: {value: 5.0e-4, unit: m, source: "measured: roller/idler penetration while driving, median 0.33 mm, 90th percentile 0.80 mm (linear law, 8 s)"}
   ground_damping_depth: {value: 3.0e-3, unit: m, source: "measured: grouser-tip penetration while driving, median 2.9 mm (linear law, 8 s)"}

@@ -8,7 +8,7 @@ Cases (T1 = period of the first elastic mode): a unit roller force on the runnin
 5 us and held 2 T1 (reference dt 5 us: the same load ramped over 10 us moves by <= 0.8 % from dt
 5 to 2.5 us at these points), and a 40 kN half-sine roller crossing the running surface at 1.17 m/s
 (reference dt 400 us, within 0.3 % of dt 50 us). The reduction under test: the
-config's 20 free-free modes plus 64 load-dependent Ritz vectors (track_fe.ritz, 4 Krylov blocks
+20 free-free modes plus 64 load-dependent Ritz vectors (track_fe.ritz, 4 Krylov blocks
 from every unit load pattern of the estimator's tables), driven like the estimator
 (mode acceleration, ModalFilter at the reference step).
 """
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 from helpers.full_fe import (
     monitor_operator,
     newmark,
@@ -41,8 +42,15 @@ N_RITZ, DEPTH = 64, 4
 
 
 @pytest.fixture(scope="module")
-def model(config_dir):
-    link = LinkModel.from_yaml(config_dir / "link_fe.yaml")
+def model(config_dir, tmp_path_factory):
+    """The link with 20 free-free modes (the method under test is modes + Ritz vectors against the
+    full FE; the shipped config keeps 40 for the vehicle's contact transients)."""
+    data = yaml.safe_load((config_dir / "link_fe.yaml").read_text())
+    data["modal"]["n_modes"]["value"] = 20
+    data["vehicle_config"]["value"] = str(config_dir / "vehicle.yaml")
+    path = tmp_path_factory.mktemp("link20") / "link_fe.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    link = LinkModel.from_yaml(path)
     s = link.solid
     f1 = float(link.frequencies_hz[0])
     return {"link": link, "K": s.K, "M": s.M, "R": link.rigid_modes, "S": monitor_operator(link), "T1": 1 / f1,
@@ -215,7 +223,7 @@ def test_chosen_reduction_within_5_percent(model, reduction, ramp_run, step_run,
 
 
 def test_plain_20_modes_fail_the_step_but_not_the_ramps(model, ramp_run, step_run, roll_run):
-    """The config's 20 modes alone: right for the ramps and the rolling roller, but the step
+    """20 modes alone: right for the ramps and the rolling roller, but the step
     overshoot at the rail top is missed (it lives in modes above 4 kHz)."""
     link = model["link"]
     err, out = _cases(model, ramp_run, step_run, roll_run, link.omega, link.modes)

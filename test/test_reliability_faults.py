@@ -108,7 +108,7 @@ def _dup_instant(plan):
 
 CASES = [
     *_non_finite_cases(),
-    Case("length-omega", "length_mismatch", dropped=(AT,), names=(LOADS, "'omega': 419"),
+    Case("length-omega", "length_mismatch", dropped=(AT,), names=(LOADS, "{'omega': "),
          mutate=lambda m: _truncate(m, "omega")),
     Case("length-fy", "length_mismatch", dropped=(AT,), names=(LOADS, "'fy'"), mutate=lambda m: _truncate(m, "fy")),
     Case("length-contact_end", "length_mismatch", dropped=(AT,), names=(LOADS, "n_steps"),

@@ -20,11 +20,26 @@ K, KINK = 8, 500.0
 
 @pytest.fixture(scope="module")
 def driving(config_dir):
-    """A simulator of the default vehicle driving at speed (plain steps), and its state then."""
+    """A simulator of the default vehicle driving at speed, its state then (counters of redone
+    steps at 0) and the config's event settings (each test sets its own and puts them back)."""
     sim = Simulator(Vehicle.from_yaml(config_dir / "vehicle.yaml"))
     sim.settle()
     sim.advance(int(round(4.0 / sim.dt)))
-    return sim, sim.state_copy()
+    sim.system.ints[dyn.I_REDONE] = 0
+    par = sim.system.model_arrays.par
+    yield sim, sim.state_copy()
+    assert (par[P_SUBSTEPS], par[P_KINK]) == (sim.vehicle.cfg.simulation.event_substeps,
+                                               sim.vehicle.cfg.simulation.event_kink)
+
+
+def _set_events(sim, k: float, kink: float) -> None:
+    par = sim.system.model_arrays.par
+    par[P_SUBSTEPS], par[P_KINK] = k, kink
+
+
+def _config_events(sim) -> None:
+    cfg = sim.vehicle.cfg.simulation
+    _set_events(sim, cfg.event_substeps, cfg.event_kink)
 
 
 def _codes(s) -> np.ndarray:
@@ -49,7 +64,7 @@ def _python_redo(sim, start, n_steps):
     """The method written out with the plain kernel: returns the per-row link records, the rows'
     divisions and the number of redone steps."""
     s = sim.system
-    s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = 1.0, 0.0
+    _set_events(sim, 1.0, 0.0)
     sim.restore(start)
     dt = s.dt
     rec1, reck = step_record(s.model, 1), step_record(s.model, K)
@@ -83,12 +98,11 @@ def test_kernel_redoes_the_steps_a_python_redo_does(driving):
     sim, start = driving
     s = sim.system
     n_steps = 500
-    ref_rows, ref_div, ref_redone = _python_redo(sim, start, n_steps)
-    q_ref, v_ref, work_ref = s.q.copy(), s.v.copy(), s.work.copy()
-    assert 5 <= ref_redone < n_steps // 2          # the window holds events, and not only events
-
-    s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = K, KINK
     try:
+        ref_rows, ref_div, ref_redone = _python_redo(sim, start, n_steps)
+        q_ref, v_ref, work_ref = s.q.copy(), s.v.copy(), s.work.copy()
+        assert 5 <= ref_redone < n_steps // 2          # the window holds events, and not only events
+        _set_events(sim, K, KINK)
         sim.restore(start)
         s.ints[dyn.I_HIST] = 0                       # the history starts here, as in the Python loop
         rec = step_record(s.model, n_steps * K)
@@ -103,22 +117,21 @@ def test_kernel_redoes_the_steps_a_python_redo_does(driving):
         np.testing.assert_allclose(s.v, v_ref, rtol=1e-12, atol=1e-10)
         np.testing.assert_allclose(s.work, work_ref, rtol=1e-10, atol=1e-9)
     finally:
-        s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = 1.0, 0.0
+        _config_events(sim)
 
 
 def test_rows_of_a_redone_step_reach_the_filters_at_their_own_interval(driving, config_dir):
     """A block with sub-steps into the product estimator (step_dt = dt, per-row divisions) equals
     the same rows fed one by one to an estimator whose unit step is dt / K."""
     sim, start = driving
-    s = sim.system
-    s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = K, KINK
+    _set_events(sim, K, KINK)
     try:
         sim.restore(start)
         blocks = []
         for snap in sim.run(0.2, every=10, record=True):
             blocks.append((snap.loads, snap.step))
     finally:
-        s.model_arrays.par[P_SUBSTEPS], s.model_arrays.par[P_KINK] = 1.0, 0.0
+        _config_events(sim)
     divs = np.concatenate([b["divisions"] for b, _ in blocks])
     assert (divs == K).any() and (divs == 1).any()
     link = LinkModel.from_yaml(config_dir / "link_fe.yaml")
@@ -143,3 +156,39 @@ def test_rows_of_a_redone_step_reach_the_filters_at_their_own_interval(driving, 
             ref = row_est.update_block(one, fine)
         np.testing.assert_allclose(out["von_mises"], ref["von_mises"], rtol=1e-9, atol=1.0)
     assert block_est.restarts == row_est.restarts == 0 and block_est.lost_samples == 0
+
+
+def test_a_sub_stepped_run_is_recorded_and_read_back(tmp_path):
+    """``simulate`` with event sub-stepping on: the bag's LinkLoads carry the sub-steps (read with
+    rosbags, a reader nobody here wrote), and the report's per-step pass over them reproduces the
+    bag's live-path stresses (the stress estimator of ``simulate``) at every sample."""
+    import subprocess
+    import sys
+
+    from rosbags.highlevel import AnyReader
+
+    from track_twin.report.envelope import scenario_summary
+
+    scen = tmp_path / "events.yaml"
+    scen.write_text(
+        "description: {value: events, unit: '-', source: 'assumed: test'}\n"
+        "vehicle:\n  simulation:\n"
+        f"    event_substeps: {{value: {K}, unit: '-', source: 'assumed: test'}}\n"
+        f"    event_kink: {{value: {KINK}, unit: N, source: 'assumed: test'}}\n")
+    bag = tmp_path / "bag"
+    r = subprocess.run([sys.executable, "-m", "track_twin.cli", "simulate", "--scenario", str(scen), "--duration",
+                        "1.5", "--out", str(bag), "--quiet"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    rows = steps = redone = 0
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/track/link_loads"]
+        for conn, _, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            div = np.asarray(m.divisions)
+            assert div.size == m.n_steps and m.theta.size == m.n_steps * m.link_id.size
+            n, _ = step_of_rows(div)
+            rows, steps, redone = rows + int(m.n_steps), steps + n, redone + int((div == K).sum()) // K
+    assert redone >= 5 and rows == steps + redone * (K - 1)
+    summary = scenario_summary("events", bag)
+    assert summary.steps == steps
+    assert summary.consistency < 1e-6

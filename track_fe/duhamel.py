@@ -196,13 +196,14 @@ class ModalFilter:
             raise ValueError(f"n must be a positive integer, got {n}")
         return self.step(p, h=int(n) * self.dt)
 
-    def run(self, P) -> np.ndarray:
-        """Step through every row of P (n_steps, *state); returns Q of the same shape."""
+    def run(self, P, h: float | None = None) -> np.ndarray:
+        """Step through every row of P (n_steps, *state), intervals of h (default dt); returns Q of
+        the same shape."""
         P = np.asarray(P, dtype=float)
         self._ensure(P.shape[1:])
         Pf = np.ascontiguousarray(np.broadcast_to(P, (P.shape[0],) + self._shape)).reshape(P.shape[0], -1)
         Q = np.empty_like(Pf)
-        _run(self._flat(self.dt), self._q, self._v, self._p, Pf, Q)
+        _run(self._flat(self.dt if h is None else float(h)), self._q, self._v, self._p, Pf, Q)
         return Q.reshape((P.shape[0],) + self._shape)
 
 

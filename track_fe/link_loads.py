@@ -30,7 +30,7 @@ import numpy as np
 from track_core.contract import DEFAULT_NUMBERING, GROUND, SPROCKET, BodyNumbering
 from track_sim._jit import leaf
 
-__all__ = ["LOAD_GROUPS", "STATIC_GROUPS", "LoadTables", "LoadBlock", "step_of_rows", "block_from_loads",
+__all__ = ["LOAD_GROUPS", "STATIC_GROUPS", "LoadTables", "LoadBlock", "step_of_rows", "block_steps", "block_from_loads",
            "block_from_state", "classify_loads", "accumulate_step", "bearing_angle"]
 
 LOAD_GROUPS = ("roller", "ground", "sprocket", "joint", "inertia", "centrifugal", "gravity")
@@ -102,6 +102,13 @@ def step_of_rows(divisions: np.ndarray) -> tuple[int, np.ndarray]:
     if div.size and abs(ends[-1] - n) > 1e-6:
         raise ValueError(f"LinkLoads: divisions {div.tolist()[:12]} do not make whole steps")
     return n, np.ceil(ends - 1e-9).astype(np.int64) - 1
+
+
+def block_steps(loads: dict) -> int:
+    """Steps of dt a block of LinkLoads columns spans (its ``n_steps`` rows less the extra rows of
+    its redone steps' sub-steps)."""
+    div = loads.get("divisions", ())
+    return step_of_rows(div)[0] if len(div) else int(loads["n_steps"])
 
 
 def block_from_loads(loads: dict) -> LoadBlock:

@@ -27,7 +27,7 @@ import numba
 import numpy as np
 
 from track_fe.duhamel import ModalFilter
-from track_fe.link_loads import LoadTables, accumulate_step, block_from_loads
+from track_fe.link_loads import LoadTables, accumulate_step, block_from_loads, step_of_rows
 from track_fe.stress import von_mises
 
 __all__ = ["project_block", "StepPass", "StepHistory"]
@@ -103,26 +103,38 @@ class StepPass:
         self.keep = tuple(int(np.flatnonzero(self.links == k)[0]) for k in keep)
         self._last: int | None = None
 
-    def _advance(self, P: np.ndarray, first: int) -> np.ndarray:
-        """q (n_steps, L, m) through the block's modal forces P; a static start at a gap."""
+    def _advance(self, P: np.ndarray, first: int, divisions: np.ndarray) -> np.ndarray:
+        """q (n_rows, L, m) through the block's modal forces P (rows: steps, or the sub-steps of
+        dt / K of a redone step, ``divisions``); a static start at a gap."""
         p = P[..., : self.m]
+        q = np.empty_like(p)
+        a = 0
         if self._last is None or first != self._last + 1:
             self.filter.reset(q=p[0] / self.w2, v=np.zeros_like(p[0]), p=p[0])
-            if p.shape[0] == 1:
-                return p / self.w2
-            return np.concatenate([(p[0] / self.w2)[None], self.filter.run(p[1:])])
-        return self.filter.run(p)
+            q[0] = p[0] / self.w2
+            a = 1
+        while a < p.shape[0]:                                    # runs of rows of one interval length
+            d = int(divisions[a])
+            b = a + int(np.argmax(divisions[a:] != d)) if (divisions[a:] != d).any() else p.shape[0]
+            q[a:b] = self.filter.run(p[a:b], h=self.filter.dt / d)
+            a = b
+        return q
 
     def block(self, cols: dict, last_step: int) -> dict[str, np.ndarray]:
         """One LinkLoads block (its columns; its last step ``last_step``): per step the dynamic
         and static stress components (n_steps, L, 6 n_mon) Pa, the modal forces p and the static
-        stresses of every group."""
+        stresses of every group. Sub-steps of a redone step (``divisions``) advance the filters at
+        their own interval; the outputs are the step grid's (each step's last row)."""
         B = block_from_loads(cols)
-        first = int(last_step) - B.n_steps + 1
+        n, row_step = step_of_rows(B.divisions)
+        first = int(last_step) - n + 1
         P = project_block(self.tables, B, self.chain_of, self.link_of, self.gravity)
         Ps = project_block(self.tables, B, self.chain_of, self.link_of, self.gravity, static_only=True)
-        q = self._advance(P, first)
+        q = self._advance(P, first, B.divisions)
         self._last = int(last_step)
+        if n != B.n_steps:                                       # the step grid: each step's last row
+            grid = np.r_[row_step[1:] != row_step[:-1], True]
+            P, Ps, q = P[grid], Ps[grid], q[grid]
         s_all = P[..., self.m:]
         sigma = s_all + (q - P[..., : self.m] / self.w2) @ self.psi
         return {"sigma": sigma, "static": Ps[..., self.m:], "p": P[..., : self.m], "s_all": s_all,

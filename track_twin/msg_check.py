@@ -63,6 +63,8 @@ def ragged(type_name: str, msg: Any) -> str | None:
         n_c = int(ends[-1]) if ends.size else 0
         bad = {k: arrays[k].size for k in _PER_STEP if arrays[k].size != want}
         bad.update({k: arrays[k].size for k in _PER_CONTACT if arrays[k].size != n_c})
+        if "divisions" in arrays and arrays["divisions"].size not in (0, n_steps):
+            bad["divisions"] = arrays["divisions"].size
         if ends.size != n_steps or bad:
             return f"arrays do not match n_steps {n_steps} x {arrays['link_id'].size} links: {bad}"
     return None

@@ -43,12 +43,16 @@ def convergence_section(ctx, study: Path = STUDY) -> list[str]:
              "|" + "---|" * (2 + 2 * len(names))]
     for r in rows:
         for m, v in sorted(r["modes"].items(), key=lambda kv: int(kv[0])):
-            table.append(f"| {r['dt']:.1e} | {m} ({v['f_max_hz']:.0f}) | "
+            table.append(f"| {_setting(r)} | {m} ({v['f_max_hz']:.0f}) | "
                          + " | ".join(f"{x / 1e6:.3f}" for x in v["D_Pa"]) + " | "
                          + " | ".join(f"{x / 1e6:.2f}" for x in v["peak_Pa"]) + " |")
     laws = [k for k, v in s.items() if isinstance(v, list) and v and isinstance(v[0], dict) and "modes" in v[0]]
     return [head, f"Stored study ({origin}), contact law `{law}`, one revolution, loads sampled at every "
-                  f"integration step. D = max over the revolution and all links of |vM(sigma) - vM(H^T f)|.\n",
+                  f"integration step. D = max over the revolution and all links of |vM(sigma) - vM(H^T f)|. "
+                  f"Rows 'dt + K sub-steps at events' redo each step that changes the contact set (or bends a "
+                  f"link's contact or pin force off the line of the two instants before by more than N newtons) "
+                  f"as K sub-steps of dt / K, all of them fed to the filters (`simulation.event_substeps`, "
+                  f"`event_kink`).\n",
             "\n".join(table) + "\n", *_sampling(rows, names), _verdict(ctx, rows, names),
             "Per contact law of the study, the coarsest setting whose D is within 10 % of that law's finest at "
             "every monitored point: " + "; ".join(f"`{k}` {_coarsest_converged(s[k])}" for k in laws) + ".\n"]
@@ -84,28 +88,43 @@ def _sampling(rows: list[dict], names: list[str]) -> list[str]:
             "\n".join(head + lines) + "\n"]
 
 
+def _setting(r: dict, unit: str = "") -> str:
+    """A study row's integration setting: its dt (with ``unit`` after it), and its contact-event
+    sub-steps if any."""
+    k = int(r.get("substeps", 1))
+    return f"{r['dt']:.1e}{unit}" + (f" + {k} sub-steps at events ({r.get('kink_N', 0):g} N)" if k > 1 else "")
+
+
+def _finest(rows: list[dict]) -> dict:
+    """The study's reference row: the smallest uniform dt."""
+    return min((r for r in rows if int(r.get("substeps", 1)) == 1), key=lambda r: r["dt"])
+
+
 def _coarsest_converged(rows: list[dict], tol: float = 0.10) -> str:
-    finest = min(rows, key=lambda r: r["dt"])
+    finest = _finest(rows)
     top = max(finest["modes"], key=int)
     ref = finest["modes"][top]["D_Pa"]
-    for r in sorted(rows, key=lambda r: -r["dt"]):
+    for r in sorted(rows, key=lambda r: (-r["dt"], -int(r.get("substeps", 1)))):
         for m in sorted(r["modes"], key=int):
             if (r is finest and m == top) or not all(abs(x / y - 1) <= tol for x, y in zip(r["modes"][m]["D_Pa"], ref,
                                                                                           strict=True) if y > 0):
                 continue
-            return f"dt {r['dt']:.1e} s with {m} modes"
+            return f"dt {_setting(r, ' s')} with {m} modes"
     return f"none coarser than the finest (dt {finest['dt']:.1e} s, {top} modes): not shown converged"
 
 
 def _verdict(ctx, rows: list[dict], names: list[str]) -> str:
     """Where the report's setting stands against the study's finest dt and mode count."""
     dt, modes = ctx.cfg.step_dt, str(ctx.cfg.link.n_modes)
-    finest = min(rows, key=lambda r: r["dt"])
+    sim = getattr(ctx.cfg.veh.cfg, "simulation", None)
+    k, kink = int(getattr(sim, "event_substeps", 1)), float(getattr(sim, "event_kink", 0.0))
+    finest = _finest(rows)
     top = max(finest["modes"], key=int)
-    mine = next((r for r in rows if abs(r["dt"] - dt) <= 1e-12 * max(dt, 1e-30)), None)
+    mine = next((r for r in rows if abs(r["dt"] - dt) <= 1e-12 * max(dt, 1e-30) and int(r.get("substeps", 1)) == k
+                 and (k == 1 or abs(float(r.get("kink_N", 0.0)) - kink) <= 1e-9)), None)
+    setting = f"dt {dt:.1e} s" + (f" + {k} sub-steps at events ({kink:g} N)" if k > 1 else "") + f", {modes} modes"
     if mine is None or modes not in mine["modes"]:
-        return (f"This report's setting (dt {dt:.1e} s, {modes} modes) is not in the study; its convergence "
-                "is not known from it.\n")
+        return (f"This report's setting ({setting}) is not in the study; its convergence is not known from it.\n")
     a, b = mine["modes"][modes], finest["modes"][top]
     peak = ", ".join(f"{n} {(x / y - 1) * 100:+.2f} %" for n, x, y in zip(names, a["peak_Pa"], b["peak_Pa"],
                                                                            strict=True))
@@ -113,8 +132,9 @@ def _verdict(ctx, rows: list[dict], names: list[str]) -> str:
                                                                                strict=True))
     worst = max(abs(x / y - 1) for x, y in zip(a["D_Pa"], b["D_Pa"], strict=True) if y > 0)
     verdict = ("converged to 5 %" if worst <= 0.05 else
+               f"converged to 10 % ({worst * 100:.0f} % off the finest at worst)" if worst <= 0.10 else
                f"**not converged** (up to {worst * 100:.0f} % off the finest): the dynamic part this report "
                "states at its setting is not a converged figure")
-    return (f"This report's setting (dt {dt:.1e} s, {modes} modes) against the finest of the study "
+    return (f"This report's setting ({setting}) against the finest of the study "
             f"(dt {finest['dt']:.1e} s, {top} modes): peak von Mises {peak}; the dynamic correction D {d}, "
             f"{verdict}.\n")

@@ -29,6 +29,7 @@ import numpy as np
 from track_core.contract import CHASSIS, STATE_TOPICS
 from track_fe import StressEstimator
 from track_fe.artefacts import VARIANTS, variant_stresses
+from track_fe.link_loads import block_steps
 from track_fe.steps import StepPass
 from track_fe.stress import von_mises
 from track_fe.supported import SupportedLinkModel
@@ -106,7 +107,7 @@ class ScenarioSummary:
 def _step_times(data) -> tuple[np.ndarray, float]:
     """(t of every step from the first block's first step, the step length s)."""
     dt = float(data.loads[0]["dt"])
-    first = int(data.step[0]) - int(data.loads[0]["n_steps"]) + 1
+    first = int(data.step[0]) - block_steps(data.loads[0]) + 1
     return data.t[0] + (np.arange(first, int(data.step[-1]) + 1) - int(data.step[0])) * dt, dt
 
 
@@ -159,6 +160,7 @@ def _roller_rates(data, dt: float) -> tuple[float, float]:
         ce, lo = np.asarray(b["contact_end"]), 0
         n_links = b["link_id"].size
         first = int(b["link_id"][0])
+        div = np.asarray(b.get("divisions", ()), dtype=np.int64)
         for k in range(int(b["n_steps"])):
             sl = slice(lo, int(ce[k]))
             lo = int(ce[k])
@@ -167,7 +169,7 @@ def _roller_rates(data, dt: float) -> tuple[float, float]:
             np.add.at(f, b["contact_link_id"][sl][sel] - first, np.hypot(b["fx"][sl][sel], b["fy"][sl][sel]))
             peak = max(peak, float(f.max()))
             if prev is not None:
-                rate = max(rate, float(np.max(np.abs(f - prev))) / dt)
+                rate = max(rate, float(np.max(np.abs(f - prev))) / (dt / (int(div[k]) if div.size else 1)))
             prev = f
     return peak, rate
 

@@ -122,8 +122,18 @@ def check_loads(topic: str, cols: dict, numbering: BodyNumbering) -> tuple[str, 
     ends = cols["contact_end"]
     n_c = int(ends[-1]) if ends.size else -1
     ragged.update({k: cols[k].size for k in _PER_CONTACT if cols[k].size != n_c})
+    div = cols.get("divisions", np.zeros(0, np.uint8))
+    if div.size not in (0, n_steps):
+        ragged["divisions"] = div.size
     if ends.size != n_steps or ragged or (ends.size > 1 and (np.diff(ends.astype(np.int64)) < 0).any()):
         return "length_mismatch", f"{topic}: arrays do not match n_steps {n_steps} x {ids.size} links: {ragged}"
+    if div.size:
+        from track_fe.link_loads import step_of_rows  # here: the command checks of this module stay light
+
+        try:
+            step_of_rows(div)
+        except ValueError as e:
+            return "out_of_range", f"{topic}: {e}"
     chain = np.arange(numbering.first_link, numbering.last_link + 1)
     if ids.size != chain.size or not np.array_equal(ids, chain):
         counts = np.bincount(ids, minlength=numbering.last_link + 1)
