@@ -72,11 +72,13 @@ def configs(law: str, tmp: Path, substeps: int = 1, kink: float = 0.0) -> Path:
     return d / "vehicle.yaml"
 
 
-def link_model(n_modes: int, vehicle: Path, tmp: Path) -> LinkModel:
+def link_model(n_modes: int, vehicle: Path, tmp: Path, ritz: int = 0) -> LinkModel:
+    """The shipped link with ``n_modes`` modes and ``ritz`` Ritz vectors (modal.ritz_vectors)."""
     data = yaml.safe_load((REPO / "config" / "link_fe.yaml").read_text())
     data["modal"]["n_modes"]["value"] = n_modes
+    data["modal"]["ritz_vectors"] = {"value": ritz, "unit": "-", "source": "assumed: bench"}
     data["vehicle_config"]["value"] = str(vehicle)
-    f = tmp / f"link_fe_{n_modes}.yaml"
+    f = tmp / f"link_fe_{n_modes}_{ritz}.yaml"
     f.write_text(yaml.safe_dump(data, sort_keys=False))
     return LinkModel.from_yaml(f)
 

@@ -2,7 +2,7 @@
 it gives against the uniform-dt study, and what it costs.
 
     .venv/bin/python bench/bench_onset_substep.py [--dt 4e-4] [--substeps 1,8] [--modes 20,40,80]
-        [--law hunt_crossley|linear] [--kink N,...] [--duration S] [--json OUT]
+        [--law hunt_crossley|linear] [--kink N,...] [--ritz N] [--duration S] [--json OUT]
 
 ``bench_convergence.py --sampling --events`` showed that the dynamic correction D depends on dt
 through what the modal filters see between their samples (a fine simulation's loads fed every 8th
@@ -16,7 +16,8 @@ blocks of 250 Hz with every step and sub-step (LinkLoads ``divisions``) into one
 per retained-mode count. Printed: D per monitored point (max over one revolution and all links of
 |vM(sigma) - vM(H^T f)|) against the study's finest (docs/convergence.json), the redone steps, the
 integration steps in all against a uniform dt / K run, and the simulation's wall time. K = 1 is
-the plain run.
+the plain run. ``--ritz N`` adds, per mode count m, an estimator of m modes + N load-dependent Ritz
+vectors (link_fe.yaml ``modal.ritz_vectors``; row "m+NR", compared with the finest at 80 modes).
 """
 
 from __future__ import annotations
@@ -52,14 +53,15 @@ def with_events(vehicle: Path, k: int, kink: float | None) -> Path:
     return out
 
 
-def run(vehicle: Path, dt: float, k: int, links: dict[int, LinkModel], duration: float | None,
+def run(vehicle: Path, dt: float, k: int, links: dict[str, LinkModel], duration: float | None,
         kink: float | None = None) -> dict:
     veh = Vehicle.from_yaml(with_events(vehicle, k, kink))
     sim = Simulator(veh, dt=dt)
     sim.settle()
     g = veh.cfg.simulation.gravity
     ests = {m: StressEstimator(lk, dt=SAMPLE, step_dt=dt, gravity=g) for m, lk in links.items()}
-    n_mon = len(links[min(links)].monitored_elements)
+    first = next(iter(links.values()))
+    n_mon = len(first.monitored_elements)
     best = {m: np.zeros(n_mon) for m in links}
     every = max(1, int(round(SAMPLE / dt)))
     t_sim = t_fe = 0.0
@@ -75,8 +77,8 @@ def run(vehicle: Path, dt: float, k: int, links: dict[int, LinkModel], duration:
     redone = int(sim.system.ints[dyn.I_REDONE])
     return {"dt": dt, "substeps": k, "kink_N": kink, "steps": sim.step, "redone": redone,
             "integration_steps": sim.step + redone * (k - 1), "sim_s": t_sim, "fe_s": t_fe,
-            "rtf": sim.t / t_sim, "names": list(links[min(links)].monitored_names),
-            "D_Pa": {str(m): best[m].tolist() for m in links}}
+            "rtf": sim.t / t_sim, "names": list(first.monitored_names),
+            "D_Pa": {m: best[m].tolist() for m in links}}
 
 
 def main() -> None:
@@ -88,18 +90,23 @@ def main() -> None:
     ap.add_argument("--kink", default="", help="also redo a step whose link forces (contact sum, front pin; N) "
                                                "leave the line through the last two instants by more than "
                                                "this (comma list: one run each)")
+    ap.add_argument("--ritz", type=int, default=0, help="also each mode count + this many Ritz vectors")
     ap.add_argument("--duration", type=float, default=None)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     modes = [int(x) for x in args.modes.split(",")]
     study = json.loads((REPO / "docs" / "convergence.json").read_text())[args.law]
     finest = min(study, key=lambda r: r["dt"])
-    ref = {m: finest["modes"][str(m)]["D_Pa"] for m in modes if str(m) in finest["modes"]}
+    ref = {str(m): finest["modes"][str(m)]["D_Pa"] for m in modes if str(m) in finest["modes"]}
+    if args.ritz and "80" in finest["modes"]:
+        ref.update({f"{m}+{args.ritz}R": finest["modes"]["80"]["D_Pa"] for m in modes})
     rows = []
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
         vehicle = configs(args.law, tmp)
-        links = {m: link_model(m, vehicle, tmp) for m in modes}
+        links = {str(m): link_model(m, vehicle, tmp) for m in modes}
+        if args.ritz:
+            links.update({f"{m}+{args.ritz}R": link_model(m, vehicle, tmp, args.ritz) for m in modes})
         kinks = [None] + [float(x) for x in args.kink.split(",") if x.strip()]
         for k in (int(x) for x in args.substeps.split(",")):
             for kink in (kinks if k > 1 else [None]):
@@ -114,8 +121,8 @@ def main() -> None:
           "(uniform dt/K) | simulation RTF |")
     print("|" + "---|" * (6 + len(names)))
     for r in rows:
-        for m in modes:
-            d = r["D_Pa"][str(m)]
+        for m in r["D_Pa"]:
+            d = r["D_Pa"][m]
             cells = [f"{x / 1e6:.3f}" + (f" ({(x / y - 1) * 100:+.0f} %)" if m in ref else "")
                      for x, y in zip(d, ref.get(m, d), strict=True)]
             kk = "-" if r["kink_N"] is None else f"{r['kink_N']:g}"

@@ -100,7 +100,9 @@ def check_case(path: Path, kind: str, mutated_key: str | None) -> None:
         assert str(path) in msg, msg
         names = all_names(KINDS[kind])
         key = e.key
-        parent = key.rsplit(".", 1)[0] if "." in key else ""
+        # the section the key sits in: its longest known prefix (a fuzzed key may itself hold a dot,
+        # e.g. a comment "# Geometry (track_fe/mesh.py)" turned into a top-level key)
+        parent = max((key[:i] for i, ch in enumerate(key) if ch == "." and key[:i] in names), key=len, default="")
         # a real key, or an unknown key named inside a known section (or at the top level)
         assert key == "" or key in names or parent == "" or parent in names, msg
         if mutated_key is not None and e.reason.startswith("unknown key"):

@@ -9,8 +9,10 @@ Cases (T1 = period of the first elastic mode): a unit roller force on the runnin
 5 to 2.5 us at these points), and a 40 kN half-sine roller crossing the running surface at 1.17 m/s
 (reference dt 400 us, within 0.3 % of dt 50 us). The reduction under test: the
 20 free-free modes plus 64 load-dependent Ritz vectors (track_fe.ritz, 4 Krylov blocks
-from every unit load pattern of the estimator's tables), driven like the estimator
-(mode acceleration, ModalFilter at the reference step).
+from every unit load pattern of the estimator's tables), built by the product (LinkModel with
+link_fe.yaml ``modal.ritz_vectors`` 64) and driven like the estimator (mode acceleration,
+ModalFilter at the reference step). The shipped default (40 modes, no Ritz vectors) misses the
+step by ~19 % at the rail top, like 20 modes (the README's reference paragraph).
 """
 
 from __future__ import annotations
@@ -27,10 +29,9 @@ from helpers.full_fe import (
     rayleigh_zeta,
     static_solve,
 )
-from helpers.reduced import mode_acceleration, ramp_weights, ratios, rel_errors, step_to_ramp, unit_load_matrix
+from helpers.reduced import mode_acceleration, ramp_weights, ratios, rel_errors, step_to_ramp
 
 from track_fe import LinkModel, ModalFilter
-from track_fe.ritz import ritz_vectors
 from track_fe.solid import factorize
 
 pytestmark = pytest.mark.slow
@@ -59,13 +60,19 @@ def model(config_dir, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def reduction(model):
-    """The chosen reduction: 20 modes + Ritz vectors. Returns (omega, V)."""
-    link, K, M = model["link"], model["K"], model["M"]
-    shift = (2 * np.pi * link.config.modal.shift_hz) ** 2
-    we, Ve = ritz_vectors(K, M, link.modes, unit_load_matrix(link), N_RITZ, R=model["R"], shift=shift,
-                          solve=factorize(K + shift * M), depth=DEPTH)
-    return np.concatenate((link.omega, we)), np.hstack((link.modes, Ve))
+def reduction(config_dir, tmp_path_factory):
+    """The chosen reduction, as the product builds it: a LinkModel of 20 modes with
+    ``modal.ritz_vectors`` 64 in ``DEPTH`` blocks (link_fe.yaml). Returns (omega, V)."""
+    data = yaml.safe_load((config_dir / "link_fe.yaml").read_text())
+    data["modal"]["n_modes"]["value"] = 20
+    data["modal"]["ritz_vectors"] = {"value": N_RITZ, "unit": "-", "source": "assumed: test"}
+    data["modal"]["ritz_blocks"] = {"value": DEPTH, "unit": "-", "source": "assumed: test"}
+    data["vehicle_config"]["value"] = str(config_dir / "vehicle.yaml")
+    path = tmp_path_factory.mktemp("link20ritz") / "link_fe.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    link = LinkModel.from_yaml(path)
+    assert link.meta.get("ritz_vectors", N_RITZ) == N_RITZ and link.n_modes == 20 + N_RITZ
+    return link.omega, link.modes
 
 
 def _probe_modes(link, f) -> np.ndarray:

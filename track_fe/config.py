@@ -47,6 +47,10 @@ LINK_FE_SCHEMA = {
     },
     "modal": {
         "n_modes": Param(int, "-", ge=12, le=200, doc="retained elastic modes"),
+        "ritz_vectors": Param(int, "-", ge=0, le=256, optional=True, default=0,
+                              doc="load-dependent Ritz vectors added above the modes (0: none; track_fe.ritz)"),
+        "ritz_blocks": Param(int, "-", ge=1, le=8, optional=True, default=4,
+                             doc="Krylov blocks the Ritz vectors are split over"),
         "damping_ratio": Param(float, "-", ge=0.0, lt=1.0, doc="modal damping ratio, every mode"),
         "shift_hz": Param(float, "Hz", gt=0.0, le=100.0,
                           doc="K + (2 pi f)^2 M is factorised (free-free modes, inertia-relief statics)"),

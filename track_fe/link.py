@@ -16,7 +16,10 @@ moved 0-7 % between this mesh and one with 3x the elements, element averages 7-1
 averaging volume changes with the mesh (bench/bench_fe.py --sensitivity). The stress for a load
 f and modal state q is the mode-acceleration sum  sigma = H^T f + Psi^T (q - p / omega^2),
 p = Phi^T f: the exact static response (all modes) plus the dynamic correction of the retained
-ones.
+ones. ``modal.ritz_vectors`` > 0 appends that many load-dependent Ritz vectors (track_fe.ritz: the
+residual static shapes of the estimator's own unit loads and their Krylov blocks) to the modes:
+the filters integrate them like modes, and they carry the fast response above the last mode
+(a load step; test/test_fe_reference.py).
 
 Build (mesh, assembly, free-free modes, inertia-relief influences, load tables) takes a few
 seconds; the result is cached in ``.cache/track_fe/`` (repository root, else ``~/.cache``, or
@@ -47,6 +50,7 @@ from track_fe.loads import (
     rail_distributions,
 )
 from track_fe.mesh import LinkMesh, build_link_mesh, element_at, geometry_from_config
+from track_fe.ritz import load_columns, ritz_vectors
 from track_fe.solid import (
     Solid,
     assemble,
@@ -61,7 +65,7 @@ from track_sim.config import load_vehicle_config
 
 __all__ = ["LinkModel", "Tables", "monitor_point"]
 
-_SOURCES = ("blocks.py", "mesh.py", "solid.py", "loads.py", "link.py")
+_SOURCES = ("blocks.py", "mesh.py", "solid.py", "loads.py", "ritz.py", "link.py")
 
 
 def monitor_point(mesh: LinkMesh, name: str) -> np.ndarray:
@@ -343,6 +347,14 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     t["factorisation"] = time.perf_counter()
     w2, Phi, R = _free_free_modes(solid, mesh, modal, shift, solve)
     t["modes"] = time.perf_counter()
+    unit = _unit_loads(fe_cfg, chain, solid, mesh)
+    n_free = Phi.shape[1]
+    if modal.ritz_vectors:
+        we, V = ritz_vectors(solid.K, solid.M, Phi, load_columns(unit["Dr"], unit["Dg"], unit["bearing"],
+                                                                 unit["body"]["centrifugal"]),
+                             modal.ritz_vectors, R=R, shift=shift, solve=solve, depth=modal.ritz_blocks)
+        w2, Phi = np.concatenate((w2, we**2)), np.hstack((Phi, V))
+        t["ritz"] = time.perf_counter()
     names = [x.strip() for x in fe_cfg.monitor.elements.split(",") if x.strip()]
     points = np.array([monitor_point(mesh, nm) for nm in names])
     monitored = np.array([element_at(mesh, pt) for pt in points])
@@ -352,7 +364,7 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     psi = (S @ Phi).T                                                                    # (n_modes, 6 n_mon)
     t["influence"] = time.perf_counter()
     proj = np.hstack((Phi, H))                                                           # (3 n_s, W)
-    arrays = _load_tables(fe_cfg, chain, solid, mesh, proj)
+    arrays = _load_tables(mesh, unit, proj)
     t["tables"] = time.perf_counter()
     arrays.update({
         "nodes": mesh.nodes, "hexes": mesh.hexes, "part": mesh.part, "offset": mesh.offset,
@@ -364,7 +376,8 @@ def build_arrays(fe_cfg, chain) -> tuple[dict[str, np.ndarray], dict]:
     keys = list(t)
     timings = {k: t[k] - t[p] for p, k in zip(keys, keys[1:])}
     meta = {"monitored_names": names, "timings": timings, "build_time": t[keys[-1]] - t["start"],
-            "build_cpu_time": time.process_time() - cpu0, "W": proj.shape[1]}
+            "build_cpu_time": time.process_time() - cpu0, "W": proj.shape[1],
+            "free_free_modes": n_free, "ritz_vectors": Phi.shape[1] - n_free}
     return arrays, meta
 
 
@@ -385,25 +398,32 @@ def _free_free_modes(solid: Solid, mesh: LinkMesh, modal, shift: float, solve):
     return w2, Phi, R
 
 
-def _load_tables(fe_cfg, chain, solid: Solid, mesh: LinkMesh, proj: np.ndarray) -> dict[str, np.ndarray]:
-    """The unit-load tables projected on ``proj`` = [modes, static influences] (the ``T_*``
-    arrays of :class:`Tables`) and the unprojected distributions kept for full fields."""
+def _unit_loads(fe_cfg, chain, solid: Solid, mesh: LinkMesh) -> dict[str, object]:
+    """The unprojected unit loads: running-surface table (x_tab, nodal weights Dr), grouser tips
+    Dg, the bearing columns and their direction lookup per site, the pin torques, the body loads."""
     step = fe_cfg.loads.rail_table_step
     P = chain.pitch / 2
     x_tab = np.linspace(-P, P, int(np.ceil(2 * P / step)) + 1) - mesh.offset[0]   # flat running surface, link frame
-    Dr = rail_distributions(solid.basis, mesh, x_tab)
-    Dg = ground_distributions(solid.basis, mesh)
-    comp = [proj[c::3] for c in range(3)]
-    bear, inv, Bcols, torque = [], [], [], []
+    bearing, inv, torque = [], [], []
     for site in bearing_sites(mesh):
         F, _, iv = bearing_loads(solid.basis, mesh, site, fe_cfg.loads.bearing_directions,
                                  intorder=fe_cfg.mesh.intorder)
-        bear.append(F.T @ proj)
+        bearing.append(F)
         inv.append(iv)
-        Bcols.append(F)
         torque.append(bearing_torque(solid.basis, mesh, site, intorder=fe_cfg.mesh.intorder))
-    L_torque = np.column_stack(torque)                                                    # (3 n_s, 3 sites)
-    body = body_loads(solid.M, solid.doflocs)
+    return {"x_tab": x_tab, "Dr": rail_distributions(solid.basis, mesh, x_tab),
+            "Dg": ground_distributions(solid.basis, mesh), "bearing": bearing, "bearing_inv": inv,
+            "torque": np.column_stack(torque), "body": body_loads(solid.M, solid.doflocs)}
+
+
+def _load_tables(mesh: LinkMesh, unit: dict, proj: np.ndarray) -> dict[str, np.ndarray]:
+    """The unit loads (:func:`_unit_loads`) projected on ``proj`` = [modes, static influences]
+    (the ``T_*`` arrays of :class:`Tables`) and the unprojected distributions kept for full fields."""
+    x_tab, Dr, Dg, Bcols, body = unit["x_tab"], unit["Dr"], unit["Dg"], unit["bearing"], unit["body"]
+    comp = [proj[c::3] for c in range(3)]
+    bear = [F.T @ proj for F in Bcols]
+    inv = unit["bearing_inv"]
+    L_torque = unit["torque"]                                                             # (3 n_s, 3 sites)
     arrays = {
         "T_rail_x": x_tab, "T_rail_y": np.array(mesh.rail_top_y),
         "T_rail": np.stack([Dr.T @ comp[0], Dr.T @ comp[1]], axis=1),                       # (n_x, 2, W)

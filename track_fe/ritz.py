@@ -42,7 +42,24 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["ritz_vectors"]
+__all__ = ["load_columns", "ritz_vectors"]
+
+
+def load_columns(rail, ground: np.ndarray, bearing: list, centrifugal: np.ndarray) -> np.ndarray:
+    """(3 n_s, c) every unit load pattern the estimator applies (the unprojected columns of its
+    tables, :meth:`track_fe.LinkModel.raw_loads`): the running surface at each table x, fx and fy
+    (2 n_x); the grouser tips, fx and fy (2 x 3); the three bearing sites at each tabulated
+    direction (3 n_dir); the centrifugal load per unit omega^2. Rigid inertia and gravity are left
+    out: their inertia-relief response is zero. ``rail`` (n_s, n_x) and ``ground`` (n_s, 3) are
+    nodal weights, ``bearing`` (3 n_s, n_dir) columns, dense or sparse."""
+    def xy(D) -> np.ndarray:
+        D = D.toarray() if sp.issparse(D) else np.asarray(D, dtype=float)
+        X = np.zeros((3 * D.shape[0], 2 * D.shape[1]))
+        X[0::3, 0::2] = D                                   # column 2 j: fx at pattern j, 2 j + 1: fy
+        X[1::3, 1::2] = D
+        return X
+    bear = [B.toarray() if sp.issparse(B) else np.asarray(B, dtype=float) for B in bearing]
+    return np.hstack([xy(rail), xy(ground), *bear, np.asarray(centrifugal, dtype=float)[:, None]])
 
 
 def _m_orthogonalise(X: np.ndarray, bases: list[tuple[np.ndarray, np.ndarray]], passes: int = 2) -> np.ndarray:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from track_fe.duhamel import ModalFilter
-from track_fe.loads import vector_load
+from track_fe.ritz import load_columns
 from track_fe.solid import eigenmodes, factorize
 from track_fe.stress import von_mises
 
@@ -40,17 +40,10 @@ def free_modes(link, n_modes: int, solve=None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def unit_load_matrix(link) -> np.ndarray:
-    """(n, c) every unit load pattern the estimator applies (its tables' unprojected columns,
-    ``link.raw_loads()``): running surface at each table x, fx and fy (2 x 71); grouser tips, fx
-    and fy (2 x 3); the three bearing sites at each tabulated direction (3 x 72); the centrifugal
-    load per unit omega^2. Rigid inertia and gravity are left out: their inertia relief is zero."""
+    """(n, c) every unit load pattern the estimator applies (track_fe.ritz.load_columns of the
+    link's unprojected tables)."""
     raw = link.raw_loads()
-    Dr = raw["rail"].toarray()
-    cols = [vector_load(Dr[:, j], c) for j in range(Dr.shape[1]) for c in ((1.0, 0.0), (0.0, 1.0))]
-    cols += [vector_load(raw["ground"][:, j], c) for j in range(raw["ground"].shape[1])
-             for c in ((1.0, 0.0), (0.0, 1.0))]
-    bear = [B.toarray() for B in raw["bearing"]]
-    return np.hstack([np.column_stack(cols), *bear, raw["centrifugal"][:, None]])
+    return load_columns(raw["rail"], raw["ground"], raw["bearing"], raw["centrifugal"])
 
 
 def mode_acceleration(omega: np.ndarray, zeta: np.ndarray, dt: float, W: np.ndarray, P0: np.ndarray,
