@@ -192,3 +192,23 @@ def test_a_sub_stepped_run_is_recorded_and_read_back(tmp_path):
     summary = scenario_summary("events", bag)
     assert summary.steps == steps
     assert summary.consistency < 1e-6
+    # the per-step pass with every row: the sub-steps' instants besides the step grid, whose rows
+    # are the grid pass's to the bit; a sub-step j of K of step s ends at s - 1 + (j + 1) / K
+    from track_core.contract import STATE_TOPICS
+    from track_fe import LinkModel
+    from track_fe.steps import StepPass
+    from track_twin.report.data import LOADS_TOPIC, read_bag
+
+    data = read_bag(bag, topics=(*STATE_TOPICS, LOADS_TOPIC))
+    link = LinkModel.from_yaml()
+    cfg = Vehicle.from_yaml(bag.parent / "bag.scenario" / "vehicle.yaml").cfg
+    links = np.arange(13, 55)
+    args = (link, links, float(data.loads[0]["dt"]), cfg.simulation.gravity, 13)
+    grid = StepPass(*args).run(data.loads, data.step)
+    every = StepPass(*args, rows=True).run(data.loads, data.step)
+    assert grid.step.size == steps and every.step.size == rows
+    on_grid = np.isin(every.step, grid.step)
+    assert on_grid.sum() == steps and np.array_equal(every.vm_dynamic[on_grid], grid.vm_dynamic)
+    sub = every.step[~on_grid]
+    frac = (sub - np.floor(sub)) * K
+    assert sub.size == redone * (K - 1) and np.allclose(frac, np.round(frac)) and (np.diff(every.step) > 0).all()

@@ -62,7 +62,8 @@ def project_block(tables: LoadTables, block, chain_of: np.ndarray, link_of: np.n
 @dataclass
 class StepHistory:
     """Per step (n,) and link: ``vm_dynamic`` and ``vm_static`` (n, n_links, n_mon) Pa (float32),
-    the step numbers ``step`` (n,), and for the ``keep`` links the full columns: ``p`` (n, k, m)
+    the step numbers ``step`` (n,; with :class:`StepPass` ``rows``, every row's end in steps, float:
+    a sub-step j of K of step s is s - 1 + (j + 1) / K), and for the ``keep`` links the full columns: ``p`` (n, k, m)
     modal forces of every group, ``s_all`` and ``s_static`` (n, k, 6 n_mon) static stresses of
     every group and of the static groups, ``sigma`` (n, k, 6 n_mon) the dynamic stress; ``qd``
     (n_blocks, n_links, m): the modal state q - p / omega^2 at each block's last step."""
@@ -86,7 +87,7 @@ class StepPass:
     """
 
     def __init__(self, model, links, step_dt: float, gravity: float, first_link: int, zeta: float | None = None,
-                 keep=()):
+                 keep=(), rows: bool = False):
         self.model = model
         self.links = np.asarray(links, dtype=np.int64)
         self.tables = LoadTables.of(model.tables, model.mesh.grouser_tips[:, 0])
@@ -101,6 +102,7 @@ class StepPass:
         self.zeta = model.zeta if zeta is None else float(zeta)
         self.filter = ModalFilter(model.omega, self.zeta, step_dt)
         self.keep = tuple(int(np.flatnonzero(self.links == k)[0]) for k in keep)
+        self.rows = bool(rows)
         self._last: int | None = None
 
     def _advance(self, P: np.ndarray, first: int, divisions: np.ndarray) -> np.ndarray:
@@ -123,8 +125,10 @@ class StepPass:
     def block(self, cols: dict, last_step: int) -> dict[str, np.ndarray]:
         """One LinkLoads block (its columns; its last step ``last_step``): per step the dynamic
         and static stress components (n_steps, L, 6 n_mon) Pa, the modal forces p and the static
-        stresses of every group. Sub-steps of a redone step (``divisions``) advance the filters at
-        their own interval; the outputs are the step grid's (each step's last row)."""
+        stresses of every group, and ``pos`` (n,) where each output row ends, in steps (float).
+        Sub-steps of a redone step (``divisions``) advance the filters at their own interval; the
+        outputs are the step grid's (each step's last row), or with ``rows`` every row's (the
+        sub-steps' instants too: a peak between two steps is not lost)."""
         B = block_from_loads(cols)
         n, row_step = step_of_rows(B.divisions)
         first = int(last_step) - n + 1
@@ -132,13 +136,17 @@ class StepPass:
         Ps = project_block(self.tables, B, self.chain_of, self.link_of, self.gravity, static_only=True)
         q = self._advance(P, first, B.divisions)
         self._last = int(last_step)
-        if n != B.n_steps:                                       # the step grid: each step's last row
-            grid = np.r_[row_step[1:] != row_step[:-1], True]
-            P, Ps, q = P[grid], Ps[grid], q[grid]
+        div = np.asarray(B.divisions, dtype=np.int64)
+        pos = first - 1 + (np.cumsum(1.0 / div) if div.size else np.arange(1, B.n_steps + 1, dtype=float))
+        if n != B.n_steps:
+            grid = np.r_[row_step[1:] != row_step[:-1], True]     # each step's last row
+            pos[grid] = first + row_step[grid]                   # the step grid exactly
+            if not self.rows:
+                P, Ps, q, pos = P[grid], Ps[grid], q[grid], pos[grid]
         s_all = P[..., self.m:]
         sigma = s_all + (q - P[..., : self.m] / self.w2) @ self.psi
         return {"sigma": sigma, "static": Ps[..., self.m:], "p": P[..., : self.m], "s_all": s_all,
-                "qd": q[-1] - P[-1, :, : self.m] / self.w2}
+                "qd": q[-1] - P[-1, :, : self.m] / self.w2, "pos": pos}
 
     def run(self, blocks, last_steps, progress=None) -> StepHistory:
         """Every block in turn (a fresh start, then continuous); returns the :class:`StepHistory`."""
@@ -147,7 +155,7 @@ class StepPass:
         for i, (cols, last) in enumerate(zip(blocks, last_steps)):
             out = self.block(cols, int(last))
             n = out["sigma"].shape[0]
-            steps.append(np.arange(int(last) - n + 1, int(last) + 1))
+            steps.append(out["pos"] if self.rows else np.arange(int(last) - n + 1, int(last) + 1))
             L = self.links.size
             qd.append(out["qd"])
             vd.append(von_mises(out["sigma"].reshape(n, L, self.n_mon, 6)).astype(np.float32))

@@ -237,10 +237,14 @@ def scenario_summary(name: str, bag, cfg=None, given: dict[str, str] | None = No
                               frequencies={"free-free": tuple(ff.frequencies_hz[:6]),
                                            "supported": tuple(sup.frequencies_hz[:6])}, steps=int(t.size))
     for pair, model in zip(PAIRS, (ff, sup)):
-        h = StepPass(model, links, dt, cfg.gravity, cfg.numbering.first_link).run(data.loads, data.step, progress)
-        if h.step.size != t.size:
-            raise ReportInputError(f"{data.path}: /track/link_loads has gaps ({h.step.size} steps for {t.size})")
-        summary.pairs[pair] = _peaks(h, links, t, _warmup_time(model, data, dt), reg, data.t, names)
+        # every row: the sub-steps of a redone step are instants too (a peak between steps counts)
+        h = StepPass(model, links, dt, cfg.gravity, cfg.numbering.first_link, rows=True).run(
+            data.loads, data.step, progress)
+        n_steps = np.unique(np.ceil(h.step - 1e-9)).size
+        if n_steps != t.size:
+            raise ReportInputError(f"{data.path}: /track/link_loads has gaps ({n_steps} steps for {t.size})")
+        t_rows = data.t[0] + (h.step - int(data.step[0])) * dt
+        summary.pairs[pair] = _peaks(h, links, t_rows, _warmup_time(model, data, dt), reg, data.t, names)
         if pair == "free-free":
             summary.consistency = _consistency(h, data, links, names)
     link = summary.pairs["supported"][0].link

@@ -131,8 +131,9 @@ def envelope_section(summaries: list[ScenarioSummary]) -> list[str]:
     ff, sup = s0.frequencies["free-free"], s0.frequencies["supported"]
     blocks = [
         "## When is a static analysis unsafe? (the paper's question, computed)\n",
-        "Over every link and every integration step of each bag's /track/link_loads (the pass reproduces the bag's "
-        "own /track/link_stress to " + ", ".join(f"{s.consistency:.1e}" for s in summaries) + " of its largest "
+        "Over every link and every integration step (and sub-step of a redone step) of each bag's "
+        "/track/link_loads (the pass reproduces the bag's own /track/link_stress to "
+        + ", ".join(f"{s.consistency:.1e}" for s in summaries) + " of its largest "
         "von Mises stress), per monitored point: the largest dynamic von Mises stress, where and when, the static "
         "analysis of that instant and its own largest value at any instant (warm-up left out). Two pairs: "
         + "; ".join(PAIR_NAMES[p] for p in PAIRS) + f". Supports ({s0.support_kind}, inferred: the paper's Fig. 14 "
