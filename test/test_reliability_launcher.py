@@ -39,7 +39,9 @@ def wait_output(p: Proc, text: str, timeout: float) -> None:
 def test_a_second_twin_in_the_same_namespace_is_refused_in_one_line(tmp_path):
     bag_a, bag_b = tmp_path / "a", tmp_path / "b"
     with Proc(*CLI, "up", "--duration", "0", "--record", str(bag_a), "--real-time-factor", "0.5", "--quiet") as a:
-        wait_output(a, "started sim", 300)
+        # A past its start-up (simulating): stopped earlier, A rightly exits 5 with an empty bag (seen
+        # in a fresh clone, where B was refused before A's cold-cache simulation node had resumed)
+        wait_output(a, "resuming it", 300)
         b = subprocess.run([sys.executable, *CLI, "up", "--duration", "1", "--record", str(bag_b), "--quiet"],
                            capture_output=True, text=True, timeout=300, env=os.environ)
         assert b.returncode == EXIT_CONFIG, b.stdout[-2000:] + b.stderr[-2000:]
