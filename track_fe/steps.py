@@ -117,7 +117,8 @@ class StepPass:
             a = 1
         while a < p.shape[0]:                                    # runs of rows of one interval length
             d = int(divisions[a])
-            b = a + int(np.argmax(divisions[a:] != d)) if (divisions[a:] != d).any() else p.shape[0]
+            other = np.flatnonzero(divisions[a:] != d)
+            b = a + int(other[0]) if other.size else p.shape[0]
             q[a:b] = self.filter.run(p[a:b], h=self.filter.dt / d)
             a = b
         return q
@@ -136,8 +137,7 @@ class StepPass:
         Ps = project_block(self.tables, B, self.chain_of, self.link_of, self.gravity, static_only=True)
         q = self._advance(P, first, B.divisions)
         self._last = int(last_step)
-        div = np.asarray(B.divisions, dtype=np.int64)
-        pos = first - 1 + (np.cumsum(1.0 / div) if div.size else np.arange(1, B.n_steps + 1, dtype=float))
+        pos = first - 1 + np.cumsum(1.0 / B.divisions)          # where each row ends, in steps
         if n != B.n_steps:
             grid = np.r_[row_step[1:] != row_step[:-1], True]     # each step's last row
             pos[grid] = first + row_step[grid]                   # the step grid exactly
