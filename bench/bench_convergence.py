@@ -72,13 +72,22 @@ def configs(law: str, tmp: Path, substeps: int = 1, kink: float = 0.0) -> Path:
     return d / "vehicle.yaml"
 
 
-def link_model(n_modes: int, vehicle: Path, tmp: Path, ritz: int = 0) -> LinkModel:
-    """The shipped link with ``n_modes`` modes and ``ritz`` Ritz vectors (modal.ritz_vectors)."""
+def link_model(n_modes: int, vehicle: Path, tmp: Path, ritz: int = 0, rail_table: float | None = None,
+               rail_interpolation: str | None = None, crank_blend: float | None = None) -> LinkModel:
+    """The shipped link with ``n_modes`` modes and ``ritz`` Ritz vectors (modal.ritz_vectors), and
+    optionally another running-surface table step (m), interpolation or crank blend (m) (loads.rail_*)."""
     data = yaml.safe_load((REPO / "config" / "link_fe.yaml").read_text())
     data["modal"]["n_modes"]["value"] = n_modes
     data["modal"]["ritz_vectors"] = {"value": ritz, "unit": "-", "source": "assumed: bench"}
+    if rail_table is not None:
+        data["loads"]["rail_table_step"]["value"] = float(rail_table)
+    if rail_interpolation is not None:
+        data["loads"]["rail_interpolation"] = {"value": rail_interpolation, "unit": "-", "source": "assumed: bench"}
+    if crank_blend is not None:
+        data["loads"]["rail_crank_blend"] = {"value": float(crank_blend), "unit": "m", "source": "assumed: bench"}
     data["vehicle_config"]["value"] = str(vehicle)
-    f = tmp / f"link_fe_{n_modes}_{ritz}.yaml"
+    how = rail_interpolation or "default"
+    f = tmp / f"link_fe_{n_modes}_{ritz}_{rail_table or 0:g}_{how}_{crank_blend or 0:g}.yaml"
     f.write_text(yaml.safe_dump(data, sort_keys=False))
     return LinkModel.from_yaml(f)
 

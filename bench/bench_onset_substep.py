@@ -2,7 +2,8 @@
 it gives against the uniform-dt study, and what it costs.
 
     .venv/bin/python bench/bench_onset_substep.py [--dt 4e-4] [--substeps 1,8] [--modes 20,40,80]
-        [--law hunt_crossley|linear] [--kink N,...] [--ritz N] [--duration S] [--json OUT]
+        [--law hunt_crossley|linear] [--kink N,...] [--ritz N] [--rail-table M,...]
+        [--rail-interpolation linear,cubic] [--crank-blend M,...] [--duration S] [--json OUT]
 
 ``bench_convergence.py --sampling --events`` showed that the dynamic correction D depends on dt
 through what the modal filters see between their samples (a fine simulation's loads fed every 8th
@@ -18,11 +19,18 @@ per retained-mode count. Printed: D per monitored point (max over one revolution
 integration steps in all against a uniform dt / K run, and the simulation's wall time. K = 1 is
 the plain run. ``--ritz N`` adds, per mode count m, an estimator of m modes + N load-dependent Ritz
 vectors (link_fe.yaml ``modal.ritz_vectors``; row "m+NR", compared with the finest at 80 modes).
+``--rail-table`` (running-surface table steps, m), ``--rail-interpolation`` (linear, cubic) and
+``--crank-blend`` (m) add one estimator per mode count and combination (rows "m t0.625mm cubic
+b5mm" etc.; link_fe.yaml ``loads.rail_table_step`` / ``rail_interpolation`` / ``rail_crank_blend``;
+combinations whose table does not resolve the blend are left out), all fed the same simulation's
+loads: the rail top's D is the response to a roller crossing a crank of the rail, where the
+modelled running surface steps sideways (README, convergence paragraph).
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 import tempfile
@@ -91,6 +99,9 @@ def main() -> None:
                                                "leave the line through the last two instants by more than "
                                                "this (comma list: one run each)")
     ap.add_argument("--ritz", type=int, default=0, help="also each mode count + this many Ritz vectors")
+    ap.add_argument("--rail-table", default="", help="running-surface table steps (m, comma list) to add")
+    ap.add_argument("--rail-interpolation", default="", help="rail interpolations to add (linear, cubic)")
+    ap.add_argument("--crank-blend", default="", help="crank blend lengths (m, comma list) to add")
     ap.add_argument("--duration", type=float, default=None)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -107,6 +118,19 @@ def main() -> None:
         links = {str(m): link_model(m, vehicle, tmp) for m in modes}
         if args.ritz:
             links.update({f"{m}+{args.ritz}R": link_model(m, vehicle, tmp, args.ritz) for m in modes})
+        tables = [float(x) for x in args.rail_table.split(",") if x.strip()] or [None]
+        interps = [x.strip() for x in args.rail_interpolation.split(",") if x.strip()] or [None]
+        blends = [float(x) for x in args.crank_blend.split(",") if x.strip()] or [None]
+        shipped = yaml.safe_load((REPO / "config" / "link_fe.yaml").read_text())["loads"]["rail_table_step"]["value"]
+        for m, tab, how, b in itertools.product(modes, tables, interps, blends):
+            if (tab, how, b) == (None, None, None) or (b and 4 * (tab or shipped) > b * (1 + 1e-9)):
+                continue
+            tail = (f" t{tab * 1e3:g}mm" if tab else "") + (f" {how}" if how else "") + \
+                (f" b{b * 1e3:g}mm" if b is not None else "")
+            for r in sorted({0, args.ritz}):
+                name = f"{m}" + (f"+{r}R" if r else "") + tail
+                links[name] = link_model(m, vehicle, tmp, r, rail_table=tab, rail_interpolation=how, crank_blend=b)
+                print(f"  link model {name}: built or loaded", flush=True)
         kinks = [None] + [float(x) for x in args.kink.split(",") if x.strip()]
         for k in (int(x) for x in args.substeps.split(",")):
             for kink in (kinks if k > 1 else [None]):

@@ -42,6 +42,8 @@ modal:
 loads:
   bearing_directions: {value: 72, unit: "-", source: "assumed: 5 deg steps of the tabulated pin/bore bearing loads"}
   rail_table_step: {value: 0.0025, unit: m, source: "assumed: 2.5 mm steps of the running-surface load table (six per 15 mm element)"}
+  rail_crank_blend: {value: 0.01, unit: m, source: "assumed: the cranked rail's 11 mm lateral offsets made over 10 mm of running surface (the mesh steps them at once at x = +-42.5 mm); measured (bench/bench_onset_substep.py --crank-blend): the rail top's dynamic correction is the same for 5, 10 and 20 mm at every table step, and with no blend it grows 4.2x as the table is refined"}
+  rail_interpolation: {value: linear, unit: "-", source: "measured: bench/bench_onset_substep.py --rail-interpolation: without the crank blend, cubic weights cut the table dependence of the rail top's D (0.29 -> 0.07 MPa at a 0.625 mm table, dt 2.5e-5 s); with the blend linear is table-independent already"}
 
 monitor:
   elements: {value: "rail_top_mid,rail_bottom_mid,plate_overhang_root", unit: "-", source: "assumed: rail_top_mid is the analogue of the paper's element 361; the shoe overhang root is where shoes crack"}

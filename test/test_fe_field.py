@@ -28,10 +28,11 @@ def _stacked(T: LoadTables, layout: dict) -> np.ndarray:
     return np.concatenate([parts[k].reshape(-1, parts[k].shape[-1]) for k in layout])
 
 
-def test_one_hot_coefficients_reproduce_the_estimator_reading(model):
+@pytest.mark.parametrize("rail_cubic", [False, True], ids=["linear", "cubic"])
+def test_one_hot_coefficients_reproduce_the_estimator_reading(model, rail_cubic):
     gx = model.mesh.grouser_tips[:, 0]
-    real = LoadTables.of(model.tables, gx)
-    ones, n = unit_tables(model.tables, gx)
+    real = LoadTables.of(model.tables, gx, rail_cubic)
+    ones, n = unit_tables(model.tables, gx, rail_cubic)
     B = last_step(block_from_loads(synthetic_block(n_steps=3, scale=1.0, seed=4)))
     links = np.asarray(DEFAULT_NUMBERING.links)
     chain_of = (links - links[0]).astype(np.int64)
@@ -45,3 +46,11 @@ def test_one_hot_coefficients_reproduce_the_estimator_reading(model):
     assert np.max(np.abs(got - want)) <= 1e-9 * np.abs(want).max()
     kinds = {k for k, (a, s) in unit_layout(model.tables).items() if np.any(c[:, a:a + int(np.prod(s))] != 0)}
     assert {"rail", "ground", "bearing", "inertia"} <= kinds                 # every kind of load present
+    a, s = unit_layout(model.tables)["rail"]
+    rail = c[:, a:a + int(np.prod(s))].reshape(links.size, *s)
+    used = (np.abs(rail).sum(axis=2) > 0).sum(axis=1)                         # table rows each link's contacts use
+    lin = project_block(unit_tables(model.tables, gx, False)[0], B, chain_of, link_of, g)[0]
+    if rail_cubic:                                       # four rows per contact, not the linear split's two
+        assert used.max() > 2 and not np.allclose(c, lin)
+    else:
+        assert np.array_equal(c, lin)

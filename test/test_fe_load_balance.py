@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from track_fe import LinkModel
-from track_fe.link_loads import LoadTables, block_from_loads, classify_loads
+from track_fe.link_loads import LoadTables, block_from_loads, classify_loads, rail_weights
 from track_fe.loads import resultant
 from track_sim.config import load_vehicle_config
 from track_twin.bag import BagReader
@@ -49,10 +49,8 @@ def fe_resultant(L: dict, li: int, R, T: LoadTables) -> np.ndarray:
     out = np.zeros(3)
     n_x = len(rail)
     for x, fx, fy in zip(*(L[k][L["r_link"] == li] for k in ("r_x", "r_fx", "r_fy")), strict=True):
-        u = np.clip((x - T.rail_x0) / T.rail_dx, 0, n_x - 1)
-        i = min(int(u), n_x - 2)
-        t = u - i
-        out += fx * ((1 - t) * rail[i][0] + t * rail[i + 1][0]) + fy * ((1 - t) * rail[i][1] + t * rail[i + 1][1])
+        iw = rail_weights(float(x), T.rail_x0, T.rail_dx, n_x, T.rail_cubic)
+        out += sum(w * (fx * rail[i][0] + fy * rail[i][1]) for i, w in zip(iw[::2], iw[1::2], strict=True))
     for k, fx, fy in zip(*(L[c][L["g_link"] == li] for c in ("g_k", "g_fx", "g_fy")), strict=True):
         out += fx * ground[k][0] + fy * ground[k][1]
     nd = len(bearing[0])
@@ -65,11 +63,14 @@ def fe_resultant(L: dict, li: int, R, T: LoadTables) -> np.ndarray:
     return out
 
 
-def test_fe_loads_balance_the_rigid_motion_of_every_link(batch_bag, config_dir):
+@pytest.mark.parametrize("rail_cubic", [False, True], ids=["linear", "cubic"])
+def test_fe_loads_balance_the_rigid_motion_of_every_link(batch_bag, config_dir, rail_cubic):
+    """Both splits of a roller force between the running-surface table points (link_fe.yaml
+    ``loads.rail_interpolation``) keep the balance."""
     vcfg, _ = load_vehicle_config(config_dir / "vehicle.yaml")
     m, J, g = vcfg.chain.link_mass, vcfg.chain.link_inertia, vcfg.simulation.gravity
     link = LinkModel.from_yaml(config_dir / "link_fe.yaml")
-    T = LoadTables.of(link.tables, link.mesh.grouser_tips[:, 0])
+    T = LoadTables.of(link.tables, link.mesh.grouser_tips[:, 0], rail_cubic)
     R = column_resultants(link)
     from track_msgs.msg import LinkLoads
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from track_fe import LinkModel, StressEstimator
 from track_fe.loads import bearing_loads, bearing_sites, resultant, shape_matrix, vector_load
@@ -90,7 +91,88 @@ def test_body_loads(link):
     assert np.allclose(R, [0, -9.81 * m, 0], rtol=1e-10)
 
 
-def test_compiled_and_numpy_load_paths_agree(link):
+def _with_loads(config_dir, folder, key: str, value, unit: str):
+    """A copy of the shipped link_fe.yaml (and vehicle.yaml) with ``loads.key`` set to ``value``."""
+    data = yaml.safe_load((config_dir / "link_fe.yaml").read_text())
+    data["loads"][key] = {"value": value, "unit": unit, "source": "assumed: test"}
+    (folder / "link_fe.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
+    (folder / "vehicle.yaml").write_bytes((config_dir / "vehicle.yaml").read_bytes())
+    return folder / "link_fe.yaml"
+
+
+@pytest.fixture(scope="module")
+def cubic_link(config_dir, tmp_path_factory):
+    """The shipped link with ``loads.rail_interpolation: cubic`` (same cached arrays)."""
+    path = _with_loads(config_dir, tmp_path_factory.mktemp("cubic"), "rail_interpolation", "cubic", "-")
+    model = LinkModel.from_yaml(path)
+    assert model.rail_cubic
+    return model
+
+
+BLEND = 0.01
+
+
+@pytest.fixture(scope="module")
+def unblended_link(config_dir, tmp_path_factory):
+    """The shipped link with ``loads.rail_crank_blend`` 0: the mesh's step."""
+    return LinkModel.from_yaml(_with_loads(config_dir, tmp_path_factory.mktemp("noblend"), "rail_crank_blend", 0.0,
+                                           "m"))
+
+
+@pytest.fixture(scope="module")
+def blended_link(config_dir, tmp_path_factory):
+    """The link with ``loads.rail_crank_blend`` 10 mm (four 2.5 mm table steps)."""
+    return LinkModel.from_yaml(_with_loads(config_dir, tmp_path_factory.mktemp("blend"), "rail_crank_blend", BLEND,
+                                           "m"))
+
+
+def _lateral_centre(d: np.ndarray, z: np.ndarray) -> float:
+    """Mean |z| of a unit rail load's weights on the z > 0 rail."""
+    return float(d[z > 0] @ z[z > 0] / d[z > 0].sum())
+
+
+def test_a_blended_crank_moves_the_load_across_the_step_and_keeps_it_exact(unblended_link, blended_link):
+    """Across each crank of the rail (the step of the running surface's |z| range) the blended
+    table's rows are statically exact (resultant, moment about the CoM, half on each rail) and
+    their lateral centre moves from one side's range to the other's in steps of at most a third of
+    the offset; without the blend the table jumps the whole offset between two rows."""
+    z = blended_link.doflocs[:, 2]
+    y = blended_link.mesh.rail_top_y
+    for model, blended in ((unblended_link, False), (blended_link, True)):
+        raw, x = model.raw_loads()["rail"], model.tables.rail_x
+        for xc in model.mesh.rail_cranks:
+            rows = np.flatnonzero(np.abs(x - xc) <= BLEND)
+            centre = []
+            for i in rows:
+                d = raw[:, i].toarray()[:, 0]
+                for F in ([1.0, 0.0], [0.0, -1.0]):
+                    R, M = resultant(vector_load(d, F), model.doflocs)
+                    assert np.allclose(R[:2], F, atol=1e-12) and abs(R[2]) < 1e-12
+                    assert np.allclose(M, np.cross([x[i], y, 0.0], [*F, 0.0]), atol=1e-12)
+                assert abs(d[z > 0].sum() - 0.5) < 1e-12
+                centre.append(_lateral_centre(d, z))
+            steps = np.abs(np.diff(centre))
+            offset = abs(centre[-1] - centre[0])
+            assert offset > 5e-3                                   # the rail steps sideways here
+            if blended:
+                assert steps.max() <= offset / 3 and np.count_nonzero(steps > 1e-9) >= 3
+            else:
+                assert steps.max() > 0.99 * offset
+
+
+def test_a_crank_blend_the_table_cannot_resolve_is_one_line(config_dir, tmp_path):
+    from track_core.config import ConfigError
+    from track_fe.config import load_link_fe_config
+
+    path = _with_loads(config_dir, tmp_path, "rail_crank_blend", 0.005, "m")
+    with pytest.raises(ConfigError) as e:
+        load_link_fe_config(path)
+    assert e.value.key == "loads.rail_crank_blend" and "\n" not in str(e.value) and "blend / 4" in str(e.value)
+
+
+@pytest.mark.parametrize("which", ["linear", "cubic"])
+def test_compiled_and_numpy_load_paths_agree(request, which):
+    link = request.getfixturevalue("link" if which == "linear" else "cubic_link")
     bodies, contacts, joints = synthetic_instant(seed=4)
     est = StressEstimator(link, dt=1e-3, groups=True)
     est.update(bodies, contacts, joints, 0)

@@ -120,9 +120,17 @@ def test_kernel_redoes_the_steps_a_python_redo_does(driving):
         _config_events(sim)
 
 
+def _von_mises(s: np.ndarray) -> np.ndarray:
+    sx, sy, sz, txy, tyz, tzx = np.moveaxis(s, -1, 0)
+    return np.sqrt(0.5 * ((sx - sy) ** 2 + (sy - sz) ** 2 + (sz - sx) ** 2) + 3 * (txy**2 + tyz**2 + tzx**2))
+
+
 def test_rows_of_a_redone_step_reach_the_filters_at_their_own_interval(driving, config_dir):
     """A block with sub-steps into the product estimator (step_dt = dt, per-row divisions) equals
-    the same rows fed one by one to an estimator whose unit step is dt / K."""
+    the same rows fed one by one to an estimator whose unit step is dt / K. Its dynamic correction
+    (the largest |vM(sigma) - vM(H^T f)| of the block and the step where it occurs: the convergence
+    study's D) is the one written out from each row's stress and modal state: sigma - H^T f =
+    Psi^T (q - p / omega^2), the mode-acceleration split."""
     sim, start = driving
     _set_events(sim, K, KINK)
     try:
@@ -139,10 +147,15 @@ def test_rows_of_a_redone_step_reach_the_filters_at_their_own_interval(driving, 
     block_est = StressEstimator(link, links=[13, 30], dt=10 * dt, step_dt=dt)
     row_est = StressEstimator(link, links=[13, 30], dt=10 * dt, step_dt=dt / K)
     fine = (blocks[0][1] - 10) * K                # the fine-grid index of the instant before the first block
+    psi, w2 = link.stress_shapes, link.omega**2                                  # (m, n_mon, 6), (m,)
+    comps = ("sxx", "syy", "szz", "sxy", "syz", "szx")
+    n_dyn = 0
     for loads, step in blocks:
         out = block_est.update_block(loads, step)
+        d_block, d_step = block_est.dynamic_correction
         n, row_step = step_of_rows(loads["divisions"])
         assert n == 10 and row_step[-1] == 9
+        per_row = []
         nl = loads["link_id"].size
         ends = np.asarray(loads["contact_end"])
         for r, d in enumerate(np.asarray(loads["divisions"], dtype=int)):
@@ -154,7 +167,15 @@ def test_rows_of_a_redone_step_reach_the_filters_at_their_own_interval(driving, 
                       ("contact_link_id", "contact_partner_id", "px", "py", "fx", "fy")}}
             fine += K // d
             ref = row_est.update_block(one, fine)
+            sig = np.stack([ref[c] for c in comps], axis=-1).reshape(2, -1, 6)         # (links, n_mon, 6)
+            dyn = np.einsum("lj,jes->les", row_est.q[0] - row_est.p[0] / w2, psi)
+            per_row.append(np.abs(_von_mises(sig) - _von_mises(sig - dyn)))
         np.testing.assert_allclose(out["von_mises"], ref["von_mises"], rtol=1e-9, atol=1.0)
+        per_row = np.array(per_row)                                               # (rows, links, n_mon)
+        np.testing.assert_allclose(d_block, per_row.max(axis=0), rtol=1e-7, atol=1e-3)
+        np.testing.assert_array_equal(d_step, row_step[per_row.argmax(axis=0)] + step - n + 1)
+        n_dyn += int((d_block > 1e3).sum())
+    assert n_dyn > 0                                          # dynamic corrections above 1 kPa were compared
     assert block_est.restarts == row_est.restarts == 0 and block_est.lost_samples == 0
 
 

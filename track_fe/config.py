@@ -58,6 +58,14 @@ LINK_FE_SCHEMA = {
     "loads": {
         "bearing_directions": Param(int, "-", ge=16, le=720, doc="directions tabulated for pin/bore bearing loads"),
         "rail_table_step": Param(float, "m", gt=0.0, le=0.02, doc="spacing of the running-surface load table"),
+        "rail_crank_blend": Param(float, "m", ge=0.0, le=0.05, optional=True, default=0.0,
+                                  doc="length over which a roller force crossing a crank of the rail (the "
+                                      "step of the running surface's lateral range) moves from one side's "
+                                      "range to the other's (0: at once; needs rail_table_step <= blend / 4)"),
+        "rail_interpolation": Param(str, "-", choices=("linear", "cubic"), optional=True, default="linear",
+                                    doc="a roller force between two table points: split linearly onto them, "
+                                        "or onto four with C1 cubic (Catmull-Rom) weights; both keep the "
+                                        "resultant and the moment exact (track_fe.link_loads.rail_weights)"),
     },
     "monitor": {
         "elements": Param(str, "-", doc=f"comma-separated names from {', '.join(MONITOR_POINTS)}"),
@@ -128,7 +136,14 @@ def _checks() -> tuple:
             return ("fatigue.knee_cycles", "need reference_cycles < knee_cycles < cutoff_cycles")
         return None
 
-    return (monitor_names, boss_cells, window, sn_curve)
+    def crank_blend(c: Section):
+        b, h = c.loads.rail_crank_blend, c.loads.rail_table_step
+        if 0.0 < b < 4 * h * (1 - 1e-9):
+            return ("loads.rail_crank_blend", f"{b * 1e3:g} mm is not resolved by rail_table_step {h * 1e3:g} mm "
+                                              "(needs rail_table_step <= blend / 4)")
+        return None
+
+    return (monitor_names, boss_cells, window, sn_curve, crank_blend)
 
 
 def load_link_fe_config(path: str | Path) -> tuple[Section, str]:

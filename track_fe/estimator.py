@@ -99,7 +99,7 @@ class StressEstimator:
         self._m = link.n_modes
         self._n_mon = len(link.monitored_elements)
         self._w2 = link.omega**2
-        self._tables = LoadTables.of(link.tables, link.mesh.grouser_tips[:, 0])
+        self._tables = LoadTables.of(link.tables, link.mesh.grouser_tips[:, 0], link.rail_cubic)
         self.max_gap = float(link.config.estimator.max_gap)
         self.warmup_time = self._warmup_time(link.config.estimator, float(link.omega[0]))
         self.warmup_steps = int(math.ceil(self.warmup_time / self.dt - 1e-9))

@@ -50,11 +50,11 @@ def _one_hot(layout: dict, name: str, n: int) -> np.ndarray:
     return out.reshape(*shape, n)
 
 
-def unit_tables(tables, grouser_x) -> tuple[LoadTables, int]:
+def unit_tables(tables, grouser_x, rail_cubic: bool = False) -> tuple[LoadTables, int]:
     """Kernel tables whose rows are unit vectors (see module doc), and the number of unit loads."""
     lay = unit_layout(tables)
     n = sum(int(np.prod(s)) for _, s in lay.values())
-    T = LoadTables.of(tables, grouser_x)._replace(
+    T = LoadTables.of(tables, grouser_x, rail_cubic)._replace(
         rail=_one_hot(lay, "rail", n), ground=_one_hot(lay, "ground", n), bearing=_one_hot(lay, "bearing", n),
         torque=_one_hot(lay, "torque", n), inertia=_one_hot(lay, "inertia", n),
         centrifugal=_one_hot(lay, "centrifugal", n)[0], gravity=_one_hot(lay, "gravity", n))
@@ -101,7 +101,7 @@ class FieldModel:
     def __init__(self, link: LinkModel, E: np.ndarray, psi: np.ndarray):
         self.link = link
         self.E, self.psi = E, psi
-        self.tables, self.n_unit = unit_tables(link.tables, link.mesh.grouser_tips[:, 0])
+        self.tables, self.n_unit = unit_tables(link.tables, link.mesh.grouser_tips[:, 0], link.rail_cubic)
         self.n_elements = link.n_elements
         self.centroids = link.mesh.nodes[link.mesh.hexes].mean(axis=1)
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from track_fe.link_loads import bearing_angle
+from track_fe.link_loads import bearing_angle, rail_weights
 
 __all__ = ["nodal_loads", "displacement_field"]
 
@@ -18,9 +18,8 @@ def _rail(raw, L, li, T) -> np.ndarray:
     n_x = raw["rail"].shape[1]
     sel = L["r_link"] == li
     for x, fx, fy in zip(L["r_x"][sel], L["r_fx"][sel], L["r_fy"][sel], strict=True):
-        u = np.clip((x - T.rail_x0) / T.rail_dx, 0, n_x - 1)
-        i = min(int(u), n_x - 2)
-        d = (1 - (u - i)) * raw["rail"][:, i].toarray()[:, 0] + (u - i) * raw["rail"][:, i + 1].toarray()[:, 0]
+        iw = rail_weights(float(x), T.rail_x0, T.rail_dx, n_x, T.rail_cubic)
+        d = sum(w * raw["rail"][:, i].toarray()[:, 0] for i, w in zip(iw[::2], iw[1::2], strict=True) if w != 0.0)
         f[:, 0] += d * fx
         f[:, 1] += d * fy
     return f.ravel()

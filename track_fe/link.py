@@ -124,6 +124,7 @@ editing them does not rebuild the model."""
 def _key(fe_cfg, chain) -> str:
     h = hashlib.sha256()
     fe = {k: v for k, v in fe_cfg.to_plain().items() if k not in _NOT_CACHED}
+    fe["loads"] = {k: v for k, v in fe["loads"].items() if k != "rail_interpolation"}   # read live, not cached
     h.update(json.dumps({"fe": fe, "chain": chain.to_plain()}, sort_keys=True, default=str).encode())
     here = Path(__file__).resolve().parent
     for name in _SOURCES:
@@ -229,6 +230,12 @@ class LinkModel:
     @property
     def n_modes(self) -> int:
         return int(self.omega.size)
+
+    @property
+    def rail_cubic(self) -> bool:
+        """A roller force between running-surface table points is split with cubic weights
+        (link_fe.yaml ``loads.rail_interpolation``; :func:`track_fe.link_loads.rail_weights`)."""
+        return self.config.loads.rail_interpolation == "cubic"
 
     @property
     def mass(self) -> float:
@@ -411,7 +418,7 @@ def _unit_loads(fe_cfg, chain, solid: Solid, mesh: LinkMesh) -> dict[str, object
         bearing.append(F)
         inv.append(iv)
         torque.append(bearing_torque(solid.basis, mesh, site, intorder=fe_cfg.mesh.intorder))
-    return {"x_tab": x_tab, "Dr": rail_distributions(solid.basis, mesh, x_tab),
+    return {"x_tab": x_tab, "Dr": rail_distributions(solid.basis, mesh, x_tab, fe_cfg.loads.rail_crank_blend),
             "Dg": ground_distributions(solid.basis, mesh), "bearing": bearing, "bearing_inv": inv,
             "torque": np.column_stack(torque), "body": body_loads(solid.M, solid.doflocs)}
 

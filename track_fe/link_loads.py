@@ -31,7 +31,7 @@ from track_core.contract import DEFAULT_NUMBERING, GROUND, SPROCKET, BodyNumberi
 from track_sim._jit import leaf
 
 __all__ = ["LOAD_GROUPS", "STATIC_GROUPS", "LoadTables", "LoadBlock", "step_of_rows", "block_steps", "block_from_loads",
-           "block_from_state", "classify_loads", "accumulate_step", "bearing_angle"]
+           "block_from_state", "classify_loads", "accumulate_step", "bearing_angle", "rail_weights"]
 
 LOAD_GROUPS = ("roller", "ground", "sprocket", "joint", "inertia", "centrifugal", "gravity")
 """Force groups: roller (rollers 5-12 and idler 4 on the running surface), ground (1, grouser
@@ -53,6 +53,7 @@ class LoadTables(NamedTuple):
 
     rail_x0: float            # m, first x of the running-surface table
     rail_dx: float            # m, its step
+    rail_cubic: bool          # C1 cubic weights between table points (else linear; rail_weights)
     rail_y: float             # m, y of the running surface the table loads (link frame)
     rail: np.ndarray          # (n_x, 2, W)
     ground: np.ndarray        # (3, 2, W), grouser k
@@ -66,8 +67,9 @@ class LoadTables(NamedTuple):
     gravity: np.ndarray       # (2, W)
 
     @classmethod
-    def of(cls, tables, grouser_x) -> LoadTables:
-        return cls(float(tables.rail_x[0]), float(tables.rail_x[1] - tables.rail_x[0]), float(tables.rail_y),
+    def of(cls, tables, grouser_x, rail_cubic: bool = False) -> LoadTables:
+        return cls(float(tables.rail_x[0]), float(tables.rail_x[1] - tables.rail_x[0]), bool(rail_cubic),
+                   float(tables.rail_y),
                    tables.rail, tables.ground, np.ascontiguousarray(grouser_x, dtype=float), tables.bearing,
                    tables.bearing_inv, 2 * np.pi / tables.bearing.shape[1], tables.torque, tables.inertia,
                    tables.centrifugal, tables.gravity)
@@ -214,16 +216,39 @@ def classify_loads(B: LoadBlock, k: int, link_ids, gravity: float, T: LoadTables
 
 # ---- compiled reading ---------------------------------------------------------------------------------
 @leaf
-def _rail(acc, g, li, T, x, fx, fy):
-    nx = T.rail.shape[0]
-    u = (x - T.rail_x0) / T.rail_dx
-    u = min(max(u, 0.0), nx - 1.0)
+def rail_weights(x, x0, dx, nx, cubic):
+    """The running-surface table rows (i0..i3) and weights (w0..w3) of a roller force at x (link
+    frame): the table points either side, split linearly (w0 = w3 = 0), or the four around it with
+    Catmull-Rom weights (C1 in x: the modal forces of a rolling load then have no jumps of their
+    rate at the table points, which the linear split puts there: a rate jump at every table point
+    the contact passes excites the modes, an artefact that grows as the table is refined, see
+    README). Both reproduce constant and linear functions of x exactly, so the resultant and the
+    moment of the force are exact (beyond the table's ends the missing neighbour is the linear
+    extrapolation of the last two rows); a contact beyond the table is held at its end."""
+    u = min(max((x - x0) / dx, 0.0), nx - 1.0)
     i = min(int(u), nx - 2)
     t = u - i
-    a, b, c, d = (1 - t) * fx, t * fx, (1 - t) * fy, t * fy
-    out, r0x, r1x, r0y, r1y = acc[g, li], T.rail[i, 0], T.rail[i + 1, 0], T.rail[i, 1], T.rail[i + 1, 1]
+    if not cubic:
+        return i, 0.0, i, 1.0 - t, i + 1, t, i + 1, 0.0
+    t2 = t * t
+    t3 = t2 * t
+    wm, w0, w1, w2 = 0.5 * (-t + 2.0 * t2 - t3), 0.5 * (2.0 - 5.0 * t2 + 3.0 * t3), 0.5 * (t + 4.0 * t2 - 3.0 * t3), \
+        0.5 * (t3 - t2)
+    im, i2 = i - 1, i + 2
+    if im < 0:                                  # row -1 = 2 row 0 - row 1
+        w0, w1, wm, im = w0 + 2.0 * wm, w1 - wm, 0.0, i
+    if i2 > nx - 1:                             # row n = 2 row n-1 - row n-2
+        w1, w0, w2, i2 = w1 + 2.0 * w2, w0 - w2, 0.0, i + 1
+    return im, wm, i, w0, i + 1, w1, i2, w2
+
+
+@leaf
+def _rail(acc, g, li, T, x, fx, fy):
+    i0, w0, i1, w1, i2, w2, i3, w3 = rail_weights(x, T.rail_x0, T.rail_dx, T.rail.shape[0], T.rail_cubic)
+    out, R = acc[g, li], T.rail
     for w in range(out.size):
-        out[w] += a * r0x[w] + b * r1x[w] + c * r0y[w] + d * r1y[w]
+        out[w] += (fx * (w0 * R[i0, 0, w] + w1 * R[i1, 0, w] + w2 * R[i2, 0, w] + w3 * R[i3, 0, w])
+                   + fy * (w0 * R[i0, 1, w] + w1 * R[i1, 1, w] + w2 * R[i2, 1, w] + w3 * R[i3, 1, w]))
 
 
 @leaf

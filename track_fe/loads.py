@@ -89,15 +89,18 @@ def _line_distributions(basis: Basis, mesh: LinkMesh, loads: list[list[tuple[np.
     return np.asarray((shape_matrix(basis, mesh, np.vstack(pts)) @ W).todense())
 
 
-def rail_distributions(basis: Basis, mesh: LinkMesh, x_table: np.ndarray) -> np.ndarray:
+def rail_distributions(basis: Basis, mesh: LinkMesh, x_table: np.ndarray, crank_blend: float = 0.0) -> np.ndarray:
     """(n_s, n_x): nodal weights of a unit roller force at each x of ``x_table`` (link frame),
-    spread across the running surface of both rails (half each). A contact beyond the table is
-    applied at its end (the running surface is flat over |x| <= pitch/2)."""
+    spread across the running surface of both rails (half each). Within ``crank_blend`` (m) of a
+    crank of the rail the force is shared between the |z| ranges either side, linearly in x
+    (:meth:`track_fe.mesh.LinkMesh.rail_top_shares`; 0: the mesh's step). A contact beyond the
+    table is applied at its end (the running surface is flat over |x| <= pitch/2)."""
     y = mesh.rail_top_y
     loads = []
     for x in x_table:
-        z0, z1 = mesh.rail_top_z(float(x))
-        loads.append([(np.array([x, y, s * z0]), np.array([x, y, s * z1]), 0.5) for s in (1.0, -1.0)])
+        loads.append([(np.array([xs, y, s * z0]), np.array([xs, y, s * z1]), 0.5 * share)
+                      for xs, (z0, z1), share in mesh.rail_top_shares(float(x), crank_blend) for s in (1.0, -1.0)
+                      if share > 0.0])
     return _line_distributions(basis, mesh, loads)
 
 

@@ -149,6 +149,32 @@ class LinkMesh:
             return g.z_outer_rail
         return g.z_web
 
+    @property
+    def rail_cranks(self) -> tuple[float, float]:
+        """Link-frame x (m) of the two steps of the running surface's |z| range (rear boss | web |
+        front boss: the cranked rail, whose lateral offset the mesh makes a step)."""
+        g = self.geometry
+        edge = g.pitch / 2 - g.rail_half_height
+        return -edge - self.offset[0], edge - self.offset[0]
+
+    def rail_top_shares(self, x_link: float, blend: float = 0.0) -> list[tuple[float, tuple[float, float], float]]:
+        """Where a roller force at link-frame x acts on the running surface: [(x, |z| range, share)].
+        One line across the range at x (share 1), or within ``blend`` (m) around a crank x_c a line
+        on each side's range, the far side's share b rising linearly across the blend, the far line
+        at the crank and the near one moved away from it so that the shares' mean x is x (the
+        resultant and the moment stay exact; the load crosses the step over the blend length
+        instead of at once)."""
+        for xc in self.rail_cranks:
+            if blend > 0.0 and abs(x_link - xc) < blend / 2:
+                b = (x_link - xc) / blend + 0.5                        # share of the range beyond the crank
+                eps = 1e-7
+                if x_link < xc:                                        # near side before the crank
+                    xl, xr = (x_link - b * xc) / (1.0 - b), xc + eps
+                else:
+                    xl, xr = xc - eps, (x_link - (1.0 - b) * xc) / b
+                return [(xl, self.rail_top_z(xc - blend), 1.0 - b), (xr, self.rail_top_z(xc + blend), b)]
+        return [(x_link, self.rail_top_z(x_link), 1.0)]
+
 
 def _profile(g: LinkGeometry) -> Block:
     """The x-y profile of the link in the pin-line frame as one merged quad block."""

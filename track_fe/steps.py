@@ -90,7 +90,7 @@ class StepPass:
                  keep=(), rows: bool = False):
         self.model = model
         self.links = np.asarray(links, dtype=np.int64)
-        self.tables = LoadTables.of(model.tables, model.mesh.grouser_tips[:, 0])
+        self.tables = LoadTables.of(model.tables, model.mesh.grouser_tips[:, 0], model.rail_cubic)
         self.m = model.n_modes
         self.w2 = model.omega**2
         self.psi = model.stress_shapes.reshape(self.m, -1)                   # (m, 6 n_mon)
