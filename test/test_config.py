@@ -242,3 +242,16 @@ def test_check_config_on_a_5000_digit_integer_is_one_line(tmp_path, vehicle_data
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and r.stdout == "", r.stderr
     assert r.stderr.count("\n") == 1 and "5000 digits" in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_check_config_with_no_file_checks_the_shipped_ones(capsys, config_dir):
+    """``track-twin check-config`` alone validates the three shipped files (it used to print
+    nothing and exit 0, which looked like a check that passed)."""
+    from track_twin import cli
+
+    assert cli.main(["check-config", "--brief"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out == [f"{config_dir / name}: valid" for name in ("vehicle.yaml", "suite.yaml", "link_fe.yaml")]
+    assert cli.main(["check-config"]) == 0
+    full = capsys.readouterr().out
+    assert "rail_crank_blend" in full and "sprocket_stiffness" in full      # every parameter, link and vehicle

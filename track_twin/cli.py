@@ -47,9 +47,12 @@ def load_config_kind(kind: str, path):
 
 
 def _cmd_check_config(args: argparse.Namespace) -> int:
-    """Validate configuration files and print every parameter with its unit and source."""
-    for kind in CONFIG_KINDS:
-        path = getattr(args, kind)
+    """Validate configuration files and print every parameter with its unit and source (with no
+    file named: the shipped ones)."""
+    given = {kind: getattr(args, kind) for kind in CONFIG_KINDS}
+    if all(p is None for p in given.values()):
+        given = {kind: str(default_config(fname)) for kind, (fname, _, _) in CONFIG_KINDS.items()}
+    for kind, path in given.items():
         if path is None:
             continue
         cfg, digest = load_config_kind(kind, path)
