@@ -7,8 +7,8 @@ Cases (T1 = period of the first elastic mode): a unit roller force on the runnin
 (reference dt 10 us: within 0.7 % of dt 2.5 us in the bench), applied as a step within one step of
 5 us and held 2 T1 (reference dt 5 us: the same load ramped over 10 us moves by <= 0.8 % from dt
 5 to 2.5 us at these points), and a 40 kN half-sine roller crossing the running surface at 1.17 m/s
-(reference dt 400 us, within 0.3 % of dt 50 us). The reduction under test: the
-20 free-free modes plus 64 load-dependent Ritz vectors (track_fe.ritz, 4 Krylov blocks
+(reference dt 400 us, within 0.3 % of dt 50 us). The reduction under test: the shipped
+40 free-free modes plus 64 load-dependent Ritz vectors (track_fe.ritz, 4 Krylov blocks
 from every unit load pattern of the estimator's tables), built by the product (LinkModel with
 link_fe.yaml ``modal.ritz_vectors`` 64) and driven like the estimator (mode acceleration,
 ModalFilter at the reference step). The shipped default (40 modes, no Ritz vectors) misses the
@@ -39,7 +39,7 @@ pytestmark = pytest.mark.slow
 DT_RAMP, DT_STEP, DT_ROLL = 1e-5, 5e-6, 4e-4
 HOLD = 2.0                                    # T1 held after the rise
 TOL = 0.05
-N_RITZ, DEPTH = 64, 4
+N_MODES_RITZ, N_RITZ, DEPTH = 40, 64, 4
 
 
 @pytest.fixture(scope="module")
@@ -61,17 +61,19 @@ def model(config_dir, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def reduction(config_dir, tmp_path_factory):
-    """The chosen reduction, as the product builds it: a LinkModel of 20 modes with
-    ``modal.ritz_vectors`` 64 in ``DEPTH`` blocks (link_fe.yaml). Returns (omega, V)."""
+    """The chosen reduction, as the product builds it: a LinkModel of the shipped 40 modes with
+    ``modal.ritz_vectors`` 64 in ``DEPTH`` blocks (link_fe.yaml). Returns (omega, V). (20 modes +
+    64 were within 3.4 % until the rail's cranks were blended, whose two-line unit loads change
+    the Ritz vectors' load patterns: 5.5 % on the step; 40 + 64: 3.3 %.)"""
     data = yaml.safe_load((config_dir / "link_fe.yaml").read_text())
-    data["modal"]["n_modes"]["value"] = 20
+    data["modal"]["n_modes"]["value"] = N_MODES_RITZ
     data["modal"]["ritz_vectors"] = {"value": N_RITZ, "unit": "-", "source": "assumed: test"}
     data["modal"]["ritz_blocks"] = {"value": DEPTH, "unit": "-", "source": "assumed: test"}
     data["vehicle_config"]["value"] = str(config_dir / "vehicle.yaml")
-    path = tmp_path_factory.mktemp("link20ritz") / "link_fe.yaml"
+    path = tmp_path_factory.mktemp("link40ritz") / "link_fe.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     link = LinkModel.from_yaml(path)
-    assert link.meta.get("ritz_vectors", N_RITZ) == N_RITZ and link.n_modes == 20 + N_RITZ
+    assert link.meta.get("ritz_vectors", N_RITZ) == N_RITZ and link.n_modes == N_MODES_RITZ + N_RITZ
     return link.omega, link.modes
 
 
@@ -210,18 +212,19 @@ def test_raw_load_with_rigid_motion_removed_equals_inertia_relief(model, step_ru
 def test_ritz_vectors_are_modes_of_the_augmented_basis(model, reduction):
     link, K, M, R = model["link"], model["K"], model["M"], model["R"]
     w, V = reduction
-    m = link.n_modes
+    m = N_MODES_RITZ
     Ve, we = V[:, m:], w[m:]
     assert Ve.shape[1] == N_RITZ
+    assert np.allclose(w[:link.n_modes], link.omega)           # the same lowest modes (up to sign)
     assert np.allclose(Ve.T @ (M @ Ve), np.eye(N_RITZ), atol=1e-8)
     assert np.allclose(Ve.T @ (K @ Ve), np.diag(we**2), atol=1e-8 * we.max() ** 2)
-    assert np.abs(link.modes.T @ (M @ Ve)).max() < 1e-8
+    assert np.abs(V[:, :m].T @ (M @ Ve)).max() < 1e-8
     assert np.abs(R.T @ (M @ Ve)).max() < 1e-8 * np.abs(R.T @ (M @ R)).max() ** 0.5
-    assert we.min() > link.omega[-1]                           # above the retained modes
+    assert we.min() > w[m - 1]                                 # above the retained modes
 
 
 def test_chosen_reduction_within_5_percent(model, reduction, ramp_run, step_run, roll_run):
-    """20 modes + 64 Ritz vectors: every case, every monitored point, von Mises and dominant
+    """40 modes + 64 Ritz vectors: every case, every monitored point, von Mises and dominant
     component, peak and end of the window, within 5 % of the full FE."""
     err, _ = _cases(model, ramp_run, step_run, roll_run, *reduction)
     worst = {k: float(np.abs(e).max()) for k, e in err.items()}

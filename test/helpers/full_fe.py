@@ -57,8 +57,10 @@ def monitor_operator(link) -> sp.csr_matrix:
 def rail_loads(link, x, force=(0.0, -1.0)) -> sp.csc_matrix:
     """(n, len(x)) nodal forces of a roller force ``force`` (N, link frame) on the running surface
     of both rails at each link-frame x (m): track_fe.loads.rail_distributions, the estimator's
-    contact patch. Default: 1 N towards -y (a roller pressing down on the rails)."""
-    Dg = rail_distributions(link.solid.basis, link.mesh, np.atleast_1d(np.asarray(x, dtype=float)))
+    contact patch (with its ``loads.rail_crank_blend``). Default: 1 N towards -y (a roller pressing
+    down on the rails)."""
+    Dg = rail_distributions(link.solid.basis, link.mesh, np.atleast_1d(np.asarray(x, dtype=float)),
+                            link.config.loads.rail_crank_blend)
     c = sp.coo_matrix(np.where(np.abs(Dg) > 0, Dg, 0.0))
     rows = [3 * c.row + k for k in range(2) if force[k]]
     vals = [c.data * force[k] for k in range(2) if force[k]]
