@@ -121,15 +121,18 @@ def test_cache_round_trip(config_dir, link, tmp_path, monkeypatch):
 
 
 def test_cache_key_ignores_sections_outside_the_model(config_dir, link, tmp_path):
-    """Editing the S-N curve or the estimator settings reuses the cached model (they are read live
-    from the config, not from the cached arrays), and the edit is seen."""
+    """Editing the S-N curve, the rail interpolation (a ``section.key`` entry of _NOT_CACHED) or the
+    estimator settings reuses the cached model (they are read live from the config, not from the
+    cached arrays), and the edit is seen."""
     text = (config_dir / "link_fe.yaml").read_text()
     (tmp_path / "vehicle.yaml").write_text((config_dir / "vehicle.yaml").read_text())
     p = tmp_path / "link_fe.yaml"
     for old, new in (("reference_range: {value: 1.6e8", "reference_range: {value: 1.7e8"),
+                     ("rail_interpolation: {value: linear", "rail_interpolation: {value: cubic"),
                      ("max_gap: {value: 0.05", "max_gap: {value: 0.06")):
         assert old in text
         p.write_text(text.replace(old, new))
         edited = LinkModel.from_yaml(p)
         assert edited.meta["cache_hit"], old
+        assert edited.rail_cubic == ("cubic" in new)
     assert edited.config.estimator.max_gap == 0.06

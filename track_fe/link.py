@@ -116,15 +116,20 @@ def _cache_dir() -> Path:
     return Path.home() / ".cache" / "track_fe"
 
 
-_NOT_CACHED = ("estimator", "fatigue", "supports")
-"""link_fe.yaml sections that do not enter the cached arrays (read live from the config), so
-editing them does not rebuild the model."""
+_NOT_CACHED = ("estimator", "fatigue", "supports", "loads.rail_interpolation")
+"""link_fe.yaml sections (or ``section.key`` entries) that do not enter the cached arrays (read
+live from the config), so editing them does not rebuild the model."""
+
+
+def _cached_config(fe_cfg) -> dict:
+    """The plain link_fe.yaml values that enter the cached arrays (all but :data:`_NOT_CACHED`)."""
+    return {k: ({kk: vv for kk, vv in v.items() if f"{k}.{kk}" not in _NOT_CACHED} if isinstance(v, dict) else v)
+            for k, v in fe_cfg.to_plain().items() if k not in _NOT_CACHED}
 
 
 def _key(fe_cfg, chain) -> str:
     h = hashlib.sha256()
-    fe = {k: v for k, v in fe_cfg.to_plain().items() if k not in _NOT_CACHED}
-    fe["loads"] = {k: v for k, v in fe["loads"].items() if k != "rail_interpolation"}   # read live, not cached
+    fe = _cached_config(fe_cfg)
     h.update(json.dumps({"fe": fe, "chain": chain.to_plain()}, sort_keys=True, default=str).encode())
     here = Path(__file__).resolve().parent
     for name in _SOURCES:

@@ -220,11 +220,12 @@ def rail_weights(x, x0, dx, nx, cubic):
     """The running-surface table rows (i0..i3) and weights (w0..w3) of a roller force at x (link
     frame): the table points either side, split linearly (w0 = w3 = 0), or the four around it with
     Catmull-Rom weights (C1 in x: the modal forces of a rolling load then have no jumps of their
-    rate at the table points, which the linear split puts there: a rate jump at every table point
-    the contact passes excites the modes, an artefact that grows as the table is refined, see
-    README). Both reproduce constant and linear functions of x exactly, so the resultant and the
-    moment of the force are exact (beyond the table's ends the missing neighbour is the linear
-    extrapolation of the last two rows); a contact beyond the table is held at its end."""
+    rate at the table points, which the linear split puts there; this mattered where the table
+    held a jump, a crank of the rail without ``loads.rail_crank_blend``, README; with the blend the
+    linear split is table-independent). Both reproduce constant and linear functions of x exactly,
+    so the resultant and the moment of the force are exact (beyond the table's ends the missing
+    neighbour is the linear extrapolation of the last two rows); a contact beyond the table is
+    held at its end."""
     u = min(max((x - x0) / dx, 0.0), nx - 1.0)
     i = min(int(u), nx - 2)
     t = u - i

@@ -104,11 +104,16 @@ class ScenarioSummary:
     steps: int = 0
 
 
+def _time_of(data, steps, dt: float) -> np.ndarray:
+    """t (s) of positions in the bag's step numbering (float: a sub-step's row ends between two)."""
+    return data.t[0] + (np.asarray(steps) - int(data.step[0])) * dt
+
+
 def _step_times(data) -> tuple[np.ndarray, float]:
     """(t of every step from the first block's first step, the step length s)."""
     dt = float(data.loads[0]["dt"])
     first = int(data.step[0]) - block_steps(data.loads[0]) + 1
-    return data.t[0] + (np.arange(first, int(data.step[-1]) + 1) - int(data.step[0])) * dt, dt
+    return _time_of(data, np.arange(first, int(data.step[-1]) + 1), dt), dt
 
 
 def _warmup_time(model, data, dt: float) -> float:
@@ -243,8 +248,8 @@ def scenario_summary(name: str, bag, cfg=None, given: dict[str, str] | None = No
         n_steps = np.unique(np.ceil(h.step - 1e-9)).size
         if n_steps != t.size:
             raise ReportInputError(f"{data.path}: /track/link_loads has gaps ({n_steps} steps for {t.size})")
-        t_rows = data.t[0] + (h.step - int(data.step[0])) * dt
-        summary.pairs[pair] = _peaks(h, links, t_rows, _warmup_time(model, data, dt), reg, data.t, names)
+        summary.pairs[pair] = _peaks(h, links, _time_of(data, h.step, dt), _warmup_time(model, data, dt), reg,
+                                     data.t, names)
         if pair == "free-free":
             summary.consistency = _consistency(h, data, links, names)
     link = summary.pairs["supported"][0].link
