@@ -46,6 +46,7 @@ sys.path.insert(0, str(REPO / "bench"))
 
 from bench_convergence import SAMPLE, configs, link_model  # noqa: E402
 
+from track_core.config import ConfigError  # noqa: E402
 from track_fe import LinkModel, StressEstimator  # noqa: E402
 from track_sim import Simulator, Vehicle  # noqa: E402
 from track_sim import dynamics as dyn  # noqa: E402
@@ -121,15 +122,19 @@ def main() -> None:
         tables = [float(x) for x in args.rail_table.split(",") if x.strip()] or [None]
         interps = [x.strip() for x in args.rail_interpolation.split(",") if x.strip()] or [None]
         blends = [float(x) for x in args.crank_blend.split(",") if x.strip()] or [None]
-        shipped = yaml.safe_load((REPO / "config" / "link_fe.yaml").read_text())["loads"]["rail_table_step"]["value"]
         for m, tab, how, b in itertools.product(modes, tables, interps, blends):
-            if (tab, how, b) == (None, None, None) or (b and 4 * (tab or shipped) > b * (1 + 1e-9)):
+            if (tab, how, b) == (None, None, None):
                 continue
             tail = (f" t{tab * 1e3:g}mm" if tab else "") + (f" {how}" if how else "") + \
                 (f" b{b * 1e3:g}mm" if b is not None else "")
             for r in sorted({0, args.ritz}):
                 name = f"{m}" + (f"+{r}R" if r else "") + tail
-                links[name] = link_model(m, vehicle, tmp, r, rail_table=tab, rail_interpolation=how, crank_blend=b)
+                try:
+                    links[name] = link_model(m, vehicle, tmp, r, rail_table=tab, rail_interpolation=how,
+                                             crank_blend=b)
+                except ConfigError as e:                       # e.g. a blend its table does not resolve
+                    print(f"  link model {name}: left out ({e.reason})", flush=True)
+                    continue
                 print(f"  link model {name}: built or loaded", flush=True)
         kinks = [None] + [float(x) for x in args.kink.split(",") if x.strip()]
         for k in (int(x) for x in args.substeps.split(",")):
