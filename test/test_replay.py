@@ -138,6 +138,34 @@ def test_rate1_follows_the_recorded_timing(node, tmp_path):
     assert np.percentile(np.abs(rel), 95) < 0.010 and np.abs(rel).max() < 0.050
 
 
+def test_rate0_waits_until_the_subscriptions_settle(node, tmp_path):
+    """A subscriber node's subscriptions reach the replay one by one (seconds apart on a loaded
+    machine): the replay plays once they stayed the same for its settle time, so a second
+    subscription made 0.1 s after the first matched still gets every message (without the settle
+    the replay starts on the first one and /clock's first samples are lost)."""
+    bag = make_bag(tmp_path / "b", ("/track/joint_forces",), 400, 1_000_000)
+    first = Listener(node, ("/track/joint_forces",))
+    proc = replay(bag, "--rate", "0")
+    second = None
+    try:
+        deadline = time.monotonic() + 60
+        while first.subs[0].get_publisher_count() < 1:  # the replay's writer matched ours
+            assert time.monotonic() < deadline and proc.poll() is None
+            rclpy.spin_once(node, timeout_sec=0.01)
+        time.sleep(0.1)
+        second = Listener(node, ("/clock",))
+        second.spin_until({"/clock": 400}, proc, timeout=20.0)
+        first.spin_until({"/track/joint_forces": 400}, proc)
+        proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        first.close()
+        if second is not None:
+            second.close()
+    assert len(second.got["/clock"]) == 400 and len(first.got["/track/joint_forces"]) == 400
+
+
 def test_bag_clock_is_republished_and_topic_filter(node, tmp_path):
     bag = make_bag(tmp_path / "b", ("/track/body_states", "/track/contacts"), 50, 2_000_000, with_clock=True)
     want = bag_messages(bag)

@@ -9,7 +9,8 @@
 * QoS: the recorded offered profiles (reliable if every recorded publisher was, transient_local if
   every one was), history keep_last ``--depth`` (default 1000).
 * ``--rate 0`` (as fast as subscribers allow): publishers are reliable; before the first message
-  the tool waits until subscribers are matched (``--wait-for-subscribers``, default 1 at rate 0),
+  the tool waits until subscribers are matched (``--wait-for-subscribers``, default 1 at rate 0)
+  and the graph's subscriptions on the replayed topics stayed the same for 0.5 s,
   and after every ``--ack-window`` messages (default depth / 2) it waits until every matched
   reliable reader has acknowledged them (``wait_for_all_acked``), so no publisher history ever
   overwrites an unacknowledged sample. rclpy's ``publish()`` never blocks, and an acknowledgement
@@ -170,32 +171,47 @@ class Replayer:
             pubs[self.clock_name] = self.clock_pub
         return pubs
 
+    SETTLE = 0.5
+    """Seconds the graph's subscriptions on the replayed topics must stay the same before playing."""
+
     def wait_for_subscribers(self, n: int, timeout: float = 30.0) -> bool:
-        """Wait until ``n`` other nodes subscribe to replayed topics and every subscription the
-        graph shows on them is matched by our publisher. False on timeout (too few nodes)."""
+        """Wait until ``n`` other nodes subscribe to replayed topics, every subscription the graph
+        shows on them is matched by our publisher, and those subscriptions stayed the same for
+        :data:`SETTLE` s: discovery brings a node's subscriptions one by one (on a loaded machine
+        seconds apart), and a volatile reader that our writer had not matched yet when it published
+        never gets those samples (a test subscribing to five topics lost /clock so). False on
+        timeout (too few nodes)."""
         if n <= 0:
             return True
         me = (self.node.get_namespace(), self.node.get_name())
         deadline = time.monotonic() + timeout
         unmatched_since = None
+        seen: set = set()
+        seen_since = time.monotonic()
         while not self.stop.is_set():
             nodes: set[tuple[str, str]] = set()
             unmatched = []
+            now_seen = set()
             for topic, pub in self._all_pubs().items():
                 subs = [i for i in self.node.get_subscriptions_info_by_topic(topic)
                         if (i.node_namespace, i.node_name) != me]
+                now_seen.update((topic, i.node_namespace, i.node_name) for i in subs)
                 if pub is not self.clock_pub:  # every sim-time node subscribes to a made-up /clock
                     nodes.update((i.node_namespace, i.node_name) for i in subs)
                 if pub.get_subscription_count() < len(subs):
                     unmatched.append(topic)
+            if now_seen != seen:
+                seen, seen_since = now_seen, time.monotonic()
             if len(nodes) >= n:
                 if not unmatched:
-                    return True
-                unmatched_since = unmatched_since or time.monotonic()
-                if time.monotonic() - unmatched_since > 3.0:  # incompatible QoS never matches
-                    self._log(f"warning: subscriptions on {', '.join(unmatched)} did not match (QoS?); "
-                              "starting anyway")
-                    return True
+                    if time.monotonic() - seen_since >= self.SETTLE:
+                        return True
+                else:
+                    unmatched_since = unmatched_since or time.monotonic()
+                    if time.monotonic() - unmatched_since > 3.0:  # incompatible QoS never matches
+                        self._log(f"warning: subscriptions on {', '.join(unmatched)} did not match (QoS?); "
+                                  "starting anyway")
+                        return True
             if time.monotonic() > deadline:
                 return False
             time.sleep(0.02)
