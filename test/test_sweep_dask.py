@@ -70,6 +70,15 @@ def case_lines(log: str) -> list[int]:
     return sorted(int(line.split()[2]) for line in log.splitlines() if line.startswith("sweep: case "))
 
 
+def scheduler_address(info: Path):
+    """The address in a scheduler's ``--scheduler-file``, or None while it is missing or half
+    written (the scheduler creates the file before it writes it: a loaded machine read it empty)."""
+    try:
+        return json.loads(info.read_text())["address"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
 def wait_for(pred, timeout: float, what: str, procs: tuple[Proc, ...] = ()):
     deadline = time.monotonic() + timeout
     while True:
@@ -204,8 +213,7 @@ def cluster(tmp_path):
     procs = [Proc(DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
                   "--scheduler-file", str(info))]
     try:
-        wait_for(info.is_file, 60, "the scheduler's address file", tuple(procs))
-        address = json.loads(info.read_text())["address"]
+        address = wait_for(lambda: scheduler_address(info), 60, "the scheduler's address file", tuple(procs))
         procs += [Proc(DASK, "worker", address, "--name", f"w{i}", "--nthreads", "1", "--no-nanny",
                        "--no-dashboard", "--host", "127.0.0.1") for i in (1, 2)]
         with Client(address, timeout=30) as client:
@@ -327,8 +335,7 @@ def test_two_hosts_scheduler_and_a_worker_here_a_worker_there(two_hosts, sweep_f
     procs = [Proc(DASK, "scheduler", "--host", "10.214.0.1", "--port", "0", "--no-dashboard",
                   "--scheduler-file", str(info), prefix=a)]
     try:
-        wait_for(info.is_file, 60, "the scheduler's address file", tuple(procs))
-        address = json.loads(info.read_text())["address"]
+        address = wait_for(lambda: scheduler_address(info), 60, "the scheduler's address file", tuple(procs))
         for prefix, host in ((a, "10.214.0.1"), (b, "10.214.0.2")):
             procs.append(Proc(DASK, "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
                               "--host", host, prefix=prefix))
