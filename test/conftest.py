@@ -16,6 +16,9 @@ REPO = Path(__file__).resolve().parent.parent
 CONFIG = REPO / "config"
 
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))  # 100-199: apart from users' 0-99
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")  # "gw0", "gw1" under pytest -n 2 (make test)
+if _WORKER.startswith("gw"):  # the workers inherit one domain: worker n takes the one 50 n further in 100-199
+    os.environ["ROS_DOMAIN_ID"] = str(100 + (int(os.environ["ROS_DOMAIN_ID"]) - 100 + 50 * int(_WORKER[2:])) % 100)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")

@@ -210,5 +210,6 @@ def test_restart_on_failure_restarts_a_killed_recorder_into_a_continuation_bag(n
     b = sorted(header_step(m.raw) for m in second.messages(["/track/body_states"]))
     assert a[0] == EVERY and b[-1] == 8.0 / 4e-4, (a[:1], b[-1:])   # from the first to the last instant
     assert a[-1] < b[0], "the continuation starts after the first bag ends"
-    assert all(y - x == EVERY for x, y in zip(b, b[1:])), "the continuation has no hole"
+    holes = [(i, x, y) for i, (x, y) in enumerate(zip(b, b[1:])) if y - x != EVERY]
+    assert not holes, f"the continuation has no hole: (index, step, next step) {holes[:5]} of {len(b)} steps"
     assert (b[0] - a[-1]) * 4e-4 < 6.0, "outage (restart + rediscovery + the lost open chunk) of a few seconds"

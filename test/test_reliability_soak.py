@@ -27,7 +27,7 @@ import pytest
 
 from track_twin.suite_config import publish_sampling
 
-pytestmark = [pytest.mark.dds, pytest.mark.slow]
+pytestmark = [pytest.mark.dds, pytest.mark.slow, pytest.mark.serial]  # alone: it measures backlog and memory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
 
