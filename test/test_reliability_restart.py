@@ -38,6 +38,7 @@ from track_twin.topics import STATE_TOPICS, message_class, qos_profile, topic
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 RATE, EVERY = publish_sampling()
+RESTART_RTF = 0.5  # the restart tests' pace: a restart under load takes seconds of the run
 STRESS_FIELDS = ("von_mises", "sxx", "syy", "sxy", "s1", "s3", "tau_max")
 
 
@@ -110,9 +111,11 @@ def test_late_joiner_starts_from_rest_and_flags_its_warmup(node):
 
 def test_restart_on_failure_restarts_a_killed_stress_node_and_says_so(node, tmp_path):
     bag = tmp_path / "bag"
+    # paced at half real time: 20 s of wall for the restart to land in (a two-worker test run on a
+    # cold clone took 15 s to bring the new stress node up, after the 10 s run had ended)
     p = subprocess.Popen([sys.executable, "-m", "track_twin.cli", "up", "--duration", "10", "--record", str(bag),
-                          "--restart", "on-failure", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         text=True)
+                          "--restart", "on-failure", "--quiet", "--real-time-factor", str(RESTART_RTF)],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines: list[str] = []
     started = threading.Event()
 
@@ -152,6 +155,8 @@ def test_restart_on_failure_restarts_a_killed_stress_node_and_says_so(node, tmp_
     assert body[-1] == 10.0 / 4e-4, body[-1]  # the run went on to its end
     stress = sorted((int(m.step), bool(m.warmup)) for _, _, m in r.decoded(["/track/link_stress"]))
     steps = [s for s, _ in stress]
+    assert steps[-1] == body[-1], (f"the stresses end at step {steps[-1]}, the states at {body[-1]}: the restarted "
+                                   f"stress node never answered (up after the run ended?)\n{out}")
     holes = [(a, b) for a, b in zip(steps, steps[1:]) if b - a != EVERY]
     assert holes, "no outage in the stresses: the kill did not happen?"
     outage = max(holes, key=lambda h: h[1] - h[0])
@@ -176,8 +181,8 @@ def test_restart_on_failure_restarts_a_killed_recorder_into_a_continuation_bag(n
     the run except the outage."""
     bag = tmp_path / "bag"
     p = subprocess.Popen([sys.executable, "-m", "track_twin.cli", "up", "--duration", "8", "--record", str(bag),
-                          "--restart", "on-failure", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         text=True)
+                          "--restart", "on-failure", "--quiet", "--real-time-factor", str(RESTART_RTF)],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines: list[str] = []
     threading.Thread(target=lambda: lines.extend(p.stdout), daemon=True).start()
     try:
@@ -212,4 +217,5 @@ def test_restart_on_failure_restarts_a_killed_recorder_into_a_continuation_bag(n
     assert a[-1] < b[0], "the continuation starts after the first bag ends"
     holes = [(i, x, y) for i, (x, y) in enumerate(zip(b, b[1:])) if y - x != EVERY]
     assert not holes, f"the continuation has no hole: (index, step, next step) {holes[:5]} of {len(b)} steps"
-    assert (b[0] - a[-1]) * 4e-4 < 6.0, "outage (restart + rediscovery + the lost open chunk) of a few seconds"
+    # outage (restart + rediscovery + the lost open chunk) of a few seconds: 6 s of sim time, 12 s of wall
+    assert (b[0] - a[-1]) * 4e-4 < 6.0, (b[0] - a[-1]) * 4e-4
