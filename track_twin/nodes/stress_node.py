@@ -36,9 +36,12 @@ message to the publication of its LinkStress (processing); ``reception_latency_*
 reception of that message, so time waiting in the reader's queue counts too.
 
 Namespaces: its topics are the suite table's under the node's namespace (``--ros-args -r
-__ns:=/NAME``: ``/NAME/track/link_loads`` in, ``/NAME/track/link_stress`` out), and so is the
-``/clock`` its sim time comes from (``/NAME/clock``: the node remaps rclpy's ``/clock`` to the
-relative ``clock``), so it follows its own twin's simulation only.
+__ns:=/NAME``: ``/NAME/track/link_loads`` in, ``/NAME/track/link_stress`` out).
+
+Time: every LinkStress carries its instant's sim time (the input's stamp), and /diagnostics the
+sim time of the last stress published (0 before the first), as the simulation node stamps its own.
+The node subscribes to no ``/clock`` (no ``use_sim_time``): rclpy's time source would wake the
+executor for every instant's /clock message, ~13 % of the node's CPU (measured).
 
 ``--wait-subscribers N`` / ``--wait-node NAME`` (repeatable): subscribe to the loads only once N
 subscriptions matched ``/track/link_stress``, each named node (``track-twin up``: the launcher's
@@ -69,10 +72,6 @@ from track_twin.runtime.health import ERROR, OK, HealthStatus
 from track_twin.runtime.stress_loop import Arrival, StressPipeline
 from track_twin.topics import message_class, qos_profile, resolve, topic
 
-CLOCK_REMAP = ("--ros-args", "-r", f"{Topics.CLOCK}:={Topics.CLOCK.lstrip('/')}")
-"""rclpy's time source subscribes to the absolute ``/clock``; remapped to the relative name it is
-the node's namespaced clock (unchanged in the root namespace)."""
-
 NAME = STRESS_NODE
 
 
@@ -82,12 +81,9 @@ class StressNode(Node):
     def __init__(self, suite_cfg, wait_subscribers: int = 0, wait_timeout: float = 30.0,
                  wait_nodes: Sequence[str] = (), **node_kw):
         from rclpy.clock import Clock, ClockType
-        from rclpy.parameter import Parameter
 
         from track_twin.suite_config import stress_estimator, vehicle_of
 
-        node_kw.setdefault("parameter_overrides", [Parameter("use_sim_time", Parameter.Type.BOOL, True)])
-        node_kw["cli_args"] = [*(node_kw.get("cli_args") or ()), *CLOCK_REMAP]
         super().__init__(NAME, **node_kw)
         p = declare_section(self, suite_cfg, "stress_node")
         est = stress_estimator(suite_cfg, p["link_config"], p["monitored_links"])
@@ -99,7 +95,9 @@ class StressNode(Node):
         self.pipeline = StressPipeline(est, BodyNumbering.of_vehicle(vehicle_of(suite_cfg)[1]), nominal, self.health,
                                        quasi_static=p["quasi_static"], max_pending=2 * topic(Topics.LINK_LOADS).depth,
                                        run_id=declare_run_id(self))
-        self.diag = DiagnosticsPublisher(self, self.health, suite_cfg.diagnostics.period)
+        self._sim_time = 0.0  # s: the stamp of the last stress published (its /diagnostics' stamp)
+        self.diag = DiagnosticsPublisher(self, self.health, suite_cfg.diagnostics.period,
+                                         sim_time=lambda: self._sim_time)
         ls = topic(Topics.LINK_STRESS)
         self.pub = self.create_publisher(message_class(ls.type_name), resolve(ls.name, self.get_namespace()),
                                          qos_profile(ls))
@@ -107,7 +105,7 @@ class StressNode(Node):
         self._marks: collections.deque = collections.deque([(time.perf_counter(), 0)])
         self.exit_code = EXIT_OK
         self.done = False
-        # wall clock: under use_sim_time a ROS timer would not fire before the first /clock
+        # wall clock: a paused or stalled twin must still report
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(min(0.2, suite_cfg.diagnostics.period), self._report, clock=self._steady)
         self._wait = (int(wait_subscribers), time.monotonic() + wait_timeout, wait_timeout)
@@ -155,6 +153,20 @@ class StressNode(Node):
 
     # ---- input --------------------------------------------------------------------------------------
     def _take(self, raw: bytes, info) -> None:
+        """The subscription's callback: this message, then whatever queued behind it (up to
+        :data:`DRAIN_LIMIT`), taken straight from the subscription: one executor wake-up (its wait
+        set rebuilt in Python, ~30 % of this node's CPU in a profile) per burst, not per message."""
+        self._take_one(raw, info)
+        sub = self.sub
+        with sub.handle:
+            take = sub.handle.take_message
+            for _ in range(DRAIN_LIMIT):
+                got = take(sub.msg_type, True)
+                if got is None:
+                    break
+                self._take_one(got[0], got[1])
+
+    def _take_one(self, raw: bytes, info) -> None:
         from track_twin.flat_cdr import FlatDecodeError, decode
         from track_twin.streams import link_stress_cdr
 
@@ -169,6 +181,7 @@ class StressNode(Node):
         for step, t, outs in self.pipeline.take(cols["step"], arrival, info.get("source_timestamp", 0)):
             for c in outs:
                 self.pub.publish(link_stress_cdr(c, step, t, run))
+            self._sim_time = t
 
     # ---- diagnostics --------------------------------------------------------------------------------
     def _report(self) -> None:
@@ -185,6 +198,11 @@ class StressNode(Node):
             marks.popleft()
         rate = (marks[-1][1] - marks[0][1]) / max(1e-9, now - marks[0][0])
         self.pipeline.report(rate)
+
+
+DRAIN_LIMIT = 50
+"""Messages a callback takes behind its own before it returns to the executor (its timers: the
+diagnostics and the 5 Hz report), 0.2 s of instants at 250 Hz."""
 
 
 def _warm(est) -> None:
