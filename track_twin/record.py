@@ -53,6 +53,7 @@ from track_twin.bag import qos as qos_mod
 from track_twin.bag.cdr import installed_codec, wire_form
 from track_twin.bag.errors import BagError, SchemaError
 from track_twin.bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
+from track_twin.nodes.common import take_queued
 from track_twin.provenance import RUN_ID_KEY
 from track_twin.startup import recorder_matched_line
 from track_twin.topics import SUITE_TOPICS, normalize_namespace, resolve
@@ -219,16 +220,7 @@ class Recorder:
 
     def drain(self, sub: Any, topic: str, limit: int = 10_000) -> int:
         """Take and store up to ``limit`` queued messages of one subscription; returns how many."""
-        n = 0
-        with sub.handle:
-            take = sub.handle.take_message
-            while n < limit:
-                got = take(sub.msg_type, True)
-                if got is None:
-                    break
-                self._store(topic, got[0], got[1])
-                n += 1
-        return n
+        return take_queued(sub, lambda raw, info: self._store(topic, raw, info), limit)
 
     def drain_all(self) -> int:
         """Take what every subscription still has queued (called before closing)."""

@@ -25,7 +25,7 @@ from track_core.contract import EXIT_CONFIG, EXIT_OK, Topics
 from track_twin.runtime.health import HealthStatus
 
 __all__ = ["split_args", "declare_section", "declare_run_id", "run_node", "spin_node", "DiagnosticsPublisher",
-           "unmatched_subscribers", "matched_publishers"]
+           "unmatched_subscribers", "matched_publishers", "take_queued"]
 
 
 def split_args(argv: Sequence[str] | None, description: str,
@@ -75,6 +75,23 @@ def declare_run_id(node) -> int:
     if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value < 2**63:
         raise ConfigError("ROS parameters", "run_id", f"{value!r} is not an integer in [0, 2**63)")
     return value
+
+
+def take_queued(sub, handle: Callable[[bytes, dict], None], limit: int) -> int:
+    """Hand up to ``limit`` messages queued on the raw subscription ``sub`` to ``handle(raw, info)``,
+    taken straight from it (``take_message``) inside one executor callback: one wake-up per burst
+    instead of one per message (the executor rebuilds its wait set in Python on each). Returns
+    how many were taken."""
+    n = 0
+    with sub.handle:
+        take = sub.handle.take_message
+        while n < limit:
+            got = take(sub.msg_type, True)
+            if got is None:
+                break
+            handle(got[0], got[1])
+            n += 1
+    return n
 
 
 def unmatched_subscribers(node, publisher, names: Sequence[str] = (), count: int = 0) -> str:

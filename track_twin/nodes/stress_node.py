@@ -66,6 +66,7 @@ from track_twin.nodes.common import (
     declare_section,
     matched_publishers,
     run_node,
+    take_queued,
     unmatched_subscribers,
 )
 from track_twin.runtime.health import ERROR, OK, HealthStatus
@@ -154,17 +155,10 @@ class StressNode(Node):
     # ---- input --------------------------------------------------------------------------------------
     def _take(self, raw: bytes, info) -> None:
         """The subscription's callback: this message, then whatever queued behind it (up to
-        :data:`DRAIN_LIMIT`), taken straight from the subscription: one executor wake-up (its wait
-        set rebuilt in Python, ~30 % of this node's CPU in a profile) per burst, not per message."""
+        :data:`DRAIN_LIMIT`, :func:`~track_twin.nodes.common.take_queued`): one executor wake-up
+        (its wait set rebuilt in Python, ~30 % of this node's CPU in a profile) per burst."""
         self._take_one(raw, info)
-        sub = self.sub
-        with sub.handle:
-            take = sub.handle.take_message
-            for _ in range(DRAIN_LIMIT):
-                got = take(sub.msg_type, True)
-                if got is None:
-                    break
-                self._take_one(got[0], got[1])
+        take_queued(self.sub, self._take_one, DRAIN_LIMIT)
 
     def _take_one(self, raw: bytes, info) -> None:
         from track_twin.flat_cdr import FlatDecodeError, decode
