@@ -84,18 +84,26 @@ def test_rate_meter_reports_once_a_window_is_complete():
 def test_burst_detector_reports_once_per_burst():
     b = BurstDetector(nominal_rate=250.0)
     t, starts = 0, []
-    for _ in range(100):                                   # nominal: nothing
-        t += 4_000_000
-        starts.append(b.add(t))
-    for _ in range(100):                                   # 10x nominal for 0.04 s
-        t += 400_000
-        starts.append(b.add(t))
-    for _ in range(100):                                   # back to nominal: the burst ends
-        t += 4_000_000
-        starts.append(b.add(t))
+
+    def run(n, dt_ns):
+        nonlocal t
+        for _ in range(n):
+            t += dt_ns
+            starts.append(b.add(t))
+
+    run(100, 4_000_000)                                    # nominal: nothing
+    run(100, 400_000)                                      # 10x nominal for 0.04 s: a burst
+    run(1, 200_000_000)                                    # the publisher stalls 0.2 s inside it
+    run(100, 400_000)                                      # and goes on at 10x: the same burst
+    assert len([r for r in starts if r is not None]) == 1 and b.active
+    run(100, 4_000_000)                                    # back to nominal for 0.4 s: still held
+    assert b.active
+    run(100, 4_000_000)                                    # 0.8 s of nominal: the burst ended
     rates = [r for r in starts if r is not None]
     assert len(rates) == 1 and rates[0] > 3 * 250.0
     assert not b.active and b.peak > 3 * 250.0
+    run(100, 400_000)                                      # a new burst is a second one
+    assert len([r for r in starts if r is not None]) == 2
 
 
 def test_fault_hold_returns_to_ok_after_the_hold_and_keeps_the_count():

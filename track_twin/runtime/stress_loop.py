@@ -10,7 +10,8 @@ previous sample):
    else sees it: no burst, sync, gap or filter state changes, no output;
 1. burst check: instants *sent* faster than :data:`BURST_FACTOR` x the nominal rate over
    :data:`BURST_WINDOW` s, from the DDS source timestamps, are one ``burst`` fault per burst (its
-   samples are processed);
+   samples are processed); a burst ends once the rate stayed under :data:`BURST_END_FACTOR` x
+   nominal for :data:`BURST_QUIET` s, so a publisher that stalls inside a burst is one burst;
 2. validation (:func:`track_twin.runtime.validate.check_loads`): NaN/inf, absurd magnitudes,
    ragged arrays, unknown ids are a fault of their kind, and the message is dropped;
 3. order by ``step`` (:class:`track_twin.runtime.sync.StepSync` of the one stream): duplicates,
@@ -42,7 +43,7 @@ from track_twin.runtime.validate import check_loads
 
 FAULT_HOLD = 10.0
 """Seconds (wall) a fault status stays WARN/ERROR after the last fault of its kind."""
-BURST_FACTOR, BURST_END_FACTOR, BURST_WINDOW = 3.0, 1.5, 0.1
+BURST_FACTOR, BURST_END_FACTOR, BURST_WINDOW, BURST_QUIET = 3.0, 1.5, 0.1, 0.5
 SYNC_FAULTS = {"duplicate": "duplicate message(s) dropped", "late": "out-of-order step(s) dropped",
                "incomplete": "step(s) with a missing topic dropped", "overflow": "pending steps overflowed",
                "rewind": "step went back (publisher restarted?): synchroniser and filters start over"}
@@ -51,12 +52,14 @@ SYNC_FAULTS = {"duplicate": "duplicate message(s) dropped", "late": "out-of-orde
 class BurstDetector:
     """Instants sent faster than ``factor`` x ``nominal_rate`` over ``window`` s (source
     timestamps, ns). :meth:`add` returns the rate when a burst starts, else None; ``active`` while
-    it lasts (until the rate falls under ``end_factor`` x nominal)."""
+    it lasts (until the rate has stayed under ``end_factor`` x nominal for ``quiet`` s)."""
 
     def __init__(self, nominal_rate: float, factor: float = BURST_FACTOR, end_factor: float = BURST_END_FACTOR,
-                 window: float = BURST_WINDOW):
+                 window: float = BURST_WINDOW, quiet: float = BURST_QUIET):
         self.nominal, self.factor, self.end_factor = float(nominal_rate), factor, end_factor
         self._src: collections.deque = collections.deque(maxlen=max(10, int(round(window * self.nominal))))
+        self._quiet_ns = int(quiet * 1e9)
+        self._slow_since: int | None = None   # source ns the rate fell under end_factor in a burst
         self.active = False
         self.peak = 0.0
 
@@ -71,11 +74,15 @@ class BurstDetector:
         rate = (len(d) - 1) / span if span > 0 else math.inf
         if not self.active:
             if rate > self.factor * self.nominal:
-                self.active, self.peak = True, rate
+                self.active, self.peak, self._slow_since = True, rate, None
                 return rate
             return None
         self.peak = max(self.peak, rate)
-        if rate < self.end_factor * self.nominal:
+        if rate >= self.end_factor * self.nominal:
+            self._slow_since = None
+        elif self._slow_since is None:
+            self._slow_since = src_ns
+        elif src_ns - self._slow_since >= self._quiet_ns:
             self.active = False
         return None
 
