@@ -295,8 +295,11 @@ def main() -> None:
                       f"{rows[-1]['wall_s']:.0f} s, {rows[-1]['redone']} steps redone", flush=True)
             results[law] = rows
             table(law, rows)
+    command = " ".join(["bench/bench_convergence.py", *sys.argv[1:]])
     if args.json and args.merge and Path(args.json).is_file():
         old = json.loads(Path(args.json).read_text())
+        if old.get("command"):                         # the rows kept came from the commands before
+            command = f"{old['command']} && {command}"
         for law in ("linear", "hunt_crossley"):
             new = {(r["dt"], r.get("substeps", 1)) for r in results.get(law, [])}
             kept = [r for r in old.get(law, []) if (r["dt"], r.get("substeps", 1)) not in new]
@@ -304,7 +307,7 @@ def main() -> None:
                 results[law] = sorted(kept + results.get(law, []), key=lambda r: (-r["dt"], r.get("substeps", 1)))
     if args.json:
         Path(args.json).write_text(json.dumps({"sample_s": SAMPLE, "config_sha256": config_digests(),
-                                               "command": " ".join(["bench/bench_convergence.py", *sys.argv[1:]]),
+                                               "command": command,
                                                "machine": machine, "date": time.strftime("%Y-%m-%d"), **results},
                                               indent=1))
 

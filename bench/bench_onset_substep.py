@@ -52,19 +52,22 @@ from track_sim import Simulator, Vehicle  # noqa: E402
 from track_sim import dynamics as dyn  # noqa: E402
 
 
-def with_events(vehicle: Path, k: int, kink: float | None) -> Path:
-    """A copy of the vehicle config with simulation.event_substeps k and event_kink (0: off)."""
+def with_events(vehicle: Path, k: int, kink: float | None, onset: float | None = None) -> Path:
+    """A copy of the vehicle config with simulation.event_substeps k, event_kink (0: off) and
+    event_onset_force (None: the config's)."""
     data = yaml.safe_load(vehicle.read_text())
     data["simulation"]["event_substeps"]["value"] = int(k)
     data["simulation"]["event_kink"]["value"] = float(kink or 0.0)
-    out = vehicle.with_name(f"vehicle_k{k}_{kink or 0:g}.yaml")
+    if onset is not None:
+        data["simulation"]["event_onset_force"]["value"] = float(onset)
+    out = vehicle.with_name(f"vehicle_k{k}_{kink or 0:g}_{onset}.yaml")
     out.write_text(yaml.safe_dump(data, sort_keys=False))
     return out
 
 
 def run(vehicle: Path, dt: float, k: int, links: dict[str, LinkModel], duration: float | None,
-        kink: float | None = None) -> dict:
-    veh = Vehicle.from_yaml(with_events(vehicle, k, kink))
+        kink: float | None = None, onset: float | None = None) -> dict:
+    veh = Vehicle.from_yaml(with_events(vehicle, k, kink, onset))
     sim = Simulator(veh, dt=dt)
     sim.settle()
     g = veh.cfg.simulation.gravity
@@ -84,7 +87,8 @@ def run(vehicle: Path, dt: float, k: int, links: dict[str, LinkModel], duration:
         t0 = time.perf_counter()
         t_fe += t0 - t1
     redone = int(sim.system.ints[dyn.I_REDONE])
-    return {"dt": dt, "substeps": k, "kink_N": kink, "steps": sim.step, "redone": redone,
+    return {"dt": dt, "substeps": k, "kink_N": kink, "onset_N": veh.cfg.simulation.event_onset_force,
+            "steps": sim.step, "redone": redone,
             "integration_steps": sim.step + redone * (k - 1), "sim_s": t_sim, "fe_s": t_fe,
             "rtf": sim.t / t_sim, "names": list(first.monitored_names),
             "D_Pa": {m: best[m].tolist() for m in links}}
@@ -99,6 +103,8 @@ def main() -> None:
     ap.add_argument("--kink", default="", help="also redo a step whose link forces (contact sum, front pin; N) "
                                                "leave the line through the last two instants by more than "
                                                "this (comma list: one run each)")
+    ap.add_argument("--onset", default="", help="contact start/end force thresholds (N, comma list: one run "
+                                                "each; 0: every change of the contact set; default: the config's)")
     ap.add_argument("--ritz", type=int, default=0, help="also each mode count + this many Ritz vectors")
     ap.add_argument("--rail-table", default="", help="running-surface table steps (m, comma list) to add")
     ap.add_argument("--rail-interpolation", default="", help="rail interpolations to add (linear, cubic)")
@@ -137,25 +143,26 @@ def main() -> None:
                     continue
                 print(f"  link model {name}: built or loaded", flush=True)
         kinks = [None] + [float(x) for x in args.kink.split(",") if x.strip()]
+        onsets = [float(x) for x in args.onset.split(",") if x.strip()] or [None]
         for k in (int(x) for x in args.substeps.split(",")):
-            for kink in (kinks if k > 1 else [None]):
-                rows.append(run(vehicle, args.dt, k, links, args.duration, kink))
+            for kink, onset in (itertools.product(kinks, onsets) if k > 1 else [(None, None)]):
+                rows.append(run(vehicle, args.dt, k, links, args.duration, kink, onset))
                 r = rows[-1]
-                print(f"  K {k}, kink {kink}: simulation {r['sim_s']:.0f} s (RTF {r['rtf']:.2f}), "
-                      f"estimators {r['fe_s']:.0f} s", flush=True)
+                print(f"  K {k}, kink {kink}, onset {r['onset_N']:g} N: simulation {r['sim_s']:.0f} s "
+                      f"(RTF {r['rtf']:.2f}), estimators {r['fe_s']:.0f} s", flush=True)
     names = rows[0]["names"]
     print(f"\n## {args.law}, dt {args.dt:g} s; steps at contact events redone as K sub-steps (the product's "
           f"path); D (MPa) against the study's finest, dt {finest['dt']:.1e} s at the same mode count")
-    print("| K | kink (N) | modes | " + " | ".join(f"D {n}" for n in names) + " | redone steps | integration steps "
-          "(uniform dt/K) | simulation RTF |")
-    print("|" + "---|" * (6 + len(names)))
+    print("| K | kink (N) | onset (N) | modes | " + " | ".join(f"D {n}" for n in names) + " | redone steps | "
+          "integration steps (uniform dt/K) | simulation RTF |")
+    print("|" + "---|" * (7 + len(names)))
     for r in rows:
         for m in r["D_Pa"]:
             d = r["D_Pa"][m]
             cells = [f"{x / 1e6:.3f}" + (f" ({(x / y - 1) * 100:+.0f} %)" if m in ref else "")
                      for x, y in zip(d, ref.get(m, d), strict=True)]
             kk = "-" if r["kink_N"] is None else f"{r['kink_N']:g}"
-            print(f"| {r['substeps']} | {kk} | {m} | " + " | ".join(cells) +
+            print(f"| {r['substeps']} | {kk} | {r['onset_N']:g} | {m} | " + " | ".join(cells) +
                   f" | {r['redone']} | {r['integration_steps']} ({r['steps'] * r['substeps']}) | {r['rtf']:.2f} |")
     if args.json:
         Path(args.json).write_text(json.dumps({"law": args.law, "reference_dt": finest["dt"], "rows": rows}, indent=1))

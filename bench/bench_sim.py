@@ -24,6 +24,7 @@ from numba import njit
 
 from track_sim import SimulationDiverged, Simulator, Vehicle, banded, contact, joints
 from track_sim import dynamics as dyn
+from track_sim.model import P_ONSET
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -36,14 +37,17 @@ def revolution_time(veh: Vehicle) -> float:
     return c.chain.links * c.chain.pitch / v + 0.5 * c.drive.ramp_time
 
 
-def bench_run(veh: Vehicle, dt: float, every: int | None, repeat: int = 1) -> dict:
+def bench_run(veh: Vehicle, dt: float, every: int | None, repeat: int = 1, onset: float | None = None) -> dict:
     """One revolution after settling; the best wall time of ``repeat`` runs (the machine is shared:
-    the minimum is the least disturbed)."""
+    the minimum is the least disturbed). ``onset``: ``simulation.event_onset_force`` for this run
+    (None: the config's)."""
     duration = revolution_time(veh)
     nsteps = int(round(duration / dt))
     walls = []
     for _ in range(repeat):
         sim = Simulator(veh, dt=dt)
+        if onset is not None:
+            sim.system.model_arrays.par[P_ONSET] = onset
         sim.settle()
         t0 = time.perf_counter()
         if every is None:
@@ -54,7 +58,7 @@ def bench_run(veh: Vehicle, dt: float, every: int | None, repeat: int = 1) -> di
         walls.append(time.perf_counter() - t0)
     wall = min(walls)
     return {"sim_s": nsteps * dt, "wall_s": wall, "rtf": nsteps * dt / wall, "steps_s": nsteps / wall,
-            "us_step": wall / nsteps * 1e6, "snapshots": nsnap, "skips": sim.skip_count,
+            "us_step": wall / nsteps * 1e6, "snapshots": nsnap, "redone": sim.redone_steps, "skips": sim.skip_count,
             "median_wall_s": float(np.median(walls)),
             "viol": sim.max_constraint_violation, "iters": sim.projection_iterations}
 
@@ -241,14 +245,19 @@ def main() -> None:
     bench_run(veh, dt, 100)  # warm-up: loads/compiles the cached kernels
     print(f"# track_sim speed: full model (54 bodies, {veh.dof} DOF), dt = {dt:g} s, one track revolution"
           f" ({revolution_time(veh):.2f} s sim) after settling; one core\n")
-    print(f"| run (best of {args.repeat}) | sim time (s) | wall (s) [median] | RTF | steps/s | us/step | snapshots |")
-    print("|---|---|---|---|---|---|---|")
-    runs = (("kernel only (sim.advance)", None), (f"sim.run(every={args.every}) with Snapshots", args.every))
-    for label, every in runs:
-        r = bench_run(veh, dt, every, args.repeat)
+    print(f"| run (best of {args.repeat}) | sim time (s) | wall (s) [median] | RTF | steps/s | us/step | snapshots "
+          f"| steps redone at contact events (K = {Simulator(veh, dt=dt).event_substeps}) |")
+    print("|---|---|---|---|---|---|---|---|")
+    onset = veh.cfg.simulation.event_onset_force
+    runs = ((f"kernel only (sim.advance), event_onset_force {onset:g} N", None, None),
+            (f"sim.run(every={args.every}) with Snapshots", args.every, None))
+    if onset > 0:   # before/after: every change of the contact set an event
+        runs += (("kernel only, event_onset_force 0 (every change of the contact set)", None, 0.0),)
+    for label, every, ons in runs:
+        r = bench_run(veh, dt, every, args.repeat, ons)
         print(f"| {label} | {r['sim_s']:.2f} | {r['wall_s']:.3f} [{r['median_wall_s']:.3f}] | {r['rtf']:.1f} |"
               f" {r['steps_s']:.0f} |"
-              f" {r['us_step']:.1f} | {r['snapshots']} |")
+              f" {r['us_step']:.1f} | {r['snapshots']} | {r['redone']} |")
     print(f"\nmax constraint violation after projection {r['viol']:.1e} m; projection iterations mean/max "
           f"{r['iters'][0]:.2f}/{r['iters'][1]}; tooth skips {r['skips']}")
     if not args.no_profile:

@@ -19,6 +19,7 @@ simulation:
   projection_iterations: {value: 10, unit: "-", source: "assumed: the quasi-Newton projection gains ~3 digits per iteration; 10 unconverged means divergence"}
   event_substeps: {value: 8, unit: "-", source: "derived: docs/convergence.json: dt 4e-4 s with 8 sub-steps at events (kink 500 N) gives the dynamic correction of a uniform dt 5e-5 s run to 0.3 % and within 10 % of dt 2.5e-5 s at every monitored point (Hunt-Crossley, 40 modes), for ~2x the steps of the plain run instead of 8x; 1 = off"}
   event_kink: {value: 500.0, unit: N, source: "derived: bench/bench_onset_substep.py: 250 N gives the same dynamic correction to the printed digit, 2000 N misses the plate overhang root's on the flat revolution; the 100 mm stone needs 20 N for its converged gap (docs/envelope_scenarios.md), at 2.2x the simulation cost"}
+  event_onset_force: {value: 100.0, unit: N, source: "derived: bench/bench_onset_substep.py --substeps 8 --kink 500 --onset 0,50,100,200,500: the flat revolution's dynamic correction is the same to the printed digit for every threshold (2 659 steps redone at 0, 1 191 at 100 N); the 50 mm step scenario against uniform dt 5e-5 s (peak roller force 91.0 kN, rail bottom 28.41 MPa): 91.0 kN / 28.44 MPa at 50 and 100 N, 93.4 kN at 200 N, 94.7 kN / 30.89 MPa at 500 N (docs/envelope_scenarios.md)"}
 
 drive:
   sprocket_speed: {value: 4.0, unit: rad/s, source: "assumed: 1.17 m/s = 4.2 km/h, an excavator's high travel speed range (paper does not give speed)"}

@@ -12,7 +12,7 @@ from track_fe import LinkModel, StressEstimator
 from track_fe.link_loads import step_of_rows
 from track_sim import Simulator, Vehicle
 from track_sim import dynamics as dyn
-from track_sim.model import P_KINK, P_SUBSTEPS
+from track_sim.model import P_KINK, P_ONSET, P_SUBSTEPS
 from track_sim.system import step_record
 
 K, KINK = 8, 500.0
@@ -28,23 +28,35 @@ def driving(config_dir):
     sim.system.ints[dyn.I_REDONE] = 0
     par = sim.system.model_arrays.par
     yield sim, sim.state_copy()
-    assert (par[P_SUBSTEPS], par[P_KINK]) == (sim.vehicle.cfg.simulation.event_substeps,
-                                               sim.vehicle.cfg.simulation.event_kink)
+    cfg = sim.vehicle.cfg.simulation
+    assert (par[P_SUBSTEPS], par[P_KINK], par[P_ONSET]) == (cfg.event_substeps, cfg.event_kink, cfg.event_onset_force)
 
 
-def _set_events(sim, k: float, kink: float) -> None:
+def _set_events(sim, k: float, kink: float, onset: float = 0.0) -> None:
     par = sim.system.model_arrays.par
-    par[P_SUBSTEPS], par[P_KINK] = k, kink
+    par[P_SUBSTEPS], par[P_KINK], par[P_ONSET] = k, kink, onset
 
 
 def _config_events(sim) -> None:
     cfg = sim.vehicle.cfg.simulation
-    _set_events(sim, cfg.event_substeps, cfg.event_kink)
+    _set_events(sim, cfg.event_substeps, cfg.event_kink, cfg.event_onset_force)
 
 
 def _codes(s) -> np.ndarray:
     n = int(s.ncont[0])
     return np.sort(s.ci[:n, 0] * 4096 + s.ci[:n, 1])
+
+
+def _contacts(s) -> dict:
+    """Each contact by its identity (link, partner, kind, tooth space or grouser): its normal force."""
+    n = int(s.ncont[0])
+    return {tuple(int(x) for x in s.ci[c, :4]): float(s.cf[c, 12]) for c in range(n)}
+
+
+def _forceful(before: dict, after: dict, onset: float) -> bool:
+    """A contact started with more than ``onset`` N after the step, or ended with more before it."""
+    return any(f > onset for key, f in after.items() if key not in before) or \
+        any(f > onset for key, f in before.items() if key not in after)
 
 
 def _forces(s, rec) -> np.ndarray:
@@ -60,7 +72,7 @@ def _forces(s, rec) -> np.ndarray:
     return out
 
 
-def _python_redo(sim, start, n_steps):
+def _python_redo(sim, start, n_steps, onset=0.0):
     """The method written out with the plain kernel: returns the per-row link records, the rows'
     divisions and the number of redone steps."""
     s = sim.system
@@ -70,11 +82,13 @@ def _python_redo(sim, start, n_steps):
     rec1, reck = step_record(s.model, 1), step_record(s.model, K)
     rows, divs, hist, redone = [], [], [], 0
     for _ in range(n_steps):
-        saved, step0, t0, codes0 = s.state_copy(), s.step, s.t, _codes(s)
+        saved, step0, t0, codes0, contacts0 = s.state_copy(), s.step, s.t, _codes(s), _contacts(s)
         rec1.count[0] = 0
         s.advance(1, rec1)
         cur = _forces(s, rec1)
         change = not np.array_equal(_codes(s), codes0)
+        if change and onset > 0:
+            change = _forceful(contacts0, _contacts(s), onset)
         if len(hist) == 2:
             change = change or float(np.abs(cur - 2 * hist[1] + hist[0]).max()) > KINK
         if change:
@@ -94,15 +108,18 @@ def _python_redo(sim, start, n_steps):
     return np.concatenate(rows), np.array(divs), redone
 
 
-def test_kernel_redoes_the_steps_a_python_redo_does(driving):
+@pytest.mark.parametrize("onset", [0.0, KINK])
+def test_kernel_redoes_the_steps_a_python_redo_does(driving, onset):
+    """onset 0: every change of the contact set is an event; 500 N: only a contact that starts or
+    ends with more normal force than that (simulation.event_onset_force)."""
     sim, start = driving
     s = sim.system
     n_steps = 500
     try:
-        ref_rows, ref_div, ref_redone = _python_redo(sim, start, n_steps)
+        ref_rows, ref_div, ref_redone = _python_redo(sim, start, n_steps, onset)
         q_ref, v_ref, work_ref = s.q.copy(), s.v.copy(), s.work.copy()
         assert 5 <= ref_redone < n_steps // 2          # the window holds events, and not only events
-        _set_events(sim, K, KINK)
+        _set_events(sim, K, KINK, onset)
         sim.restore(start)
         s.ints[dyn.I_HIST] = 0                       # the history starts here, as in the Python loop
         rec = step_record(s.model, n_steps * K)

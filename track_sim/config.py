@@ -64,6 +64,10 @@ VEHICLE_SCHEMA = {
         "event_kink": Param(float, "N", ge=0.0, le=1.0e6,
                             doc="also a contact event: a link's contact-force sum or front-pin force leaves the "
                                 "line through the last two instants by more than this (0: not checked)"),
+        "event_onset_force": Param(float, "N", ge=0.0, le=1.0e6,
+                                   doc="a contact that starts or ends in a step is an event when its normal force "
+                                       "after the start (or before the end) exceeds this (0: every change of the "
+                                       "contact set)"),
     },
     "drive": {
         "sprocket_speed": Param(float, "rad/s", ge=0.0, le=50.0,

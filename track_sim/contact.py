@@ -33,7 +33,8 @@ surface point along the normal, grouser tip) in the link frame, the force on the
 frame), its normal component and the penetration.
 
 Buffers: ``cf`` (MAX_CONTACTS, 13) floats, columns ``CF_*``; ``ci`` (MAX_CONTACTS, 4) ints
-(link body, partner body, kind ``K_*``, tooth space or -1).
+(link body, partner body, kind ``K_*``, tooth space; for the ground the grouser 0-2, 3 + s for stone s;
+else -1).
 """
 
 from __future__ import annotations
@@ -164,14 +165,14 @@ def _ground(par, M, b, lx, ly, cb, sb, cf, ci, n):
         delta, nx, ny = depth(px, py, M.terrain_pts, M.terrain_ptr, M.terrain_seg, par[P_TX0], reach)
         if delta > 0.0:
             n = _store(cf, ci, n, rx, ry, px, py, nx, ny, delta, par[P_KG], par[P_CG], par[P_DG], par[P_MU], b, 0,
-                       K_GROUND, -1)
+                       K_GROUND, k)
     for s in range(M.stones.shape[0]):
-        n = _stone(par, M.stones[s, 0], M.stones[s, 1], M.stones[s, 2], b, lx, ly, cb, sb, cf, ci, n)
+        n = _stone(par, M.stones[s, 0], M.stones[s, 1], M.stones[s, 2], b, lx, ly, cb, sb, cf, ci, n, 3 + s)
     return n
 
 
 @leaf
-def _stone(par, sx, sy, r, b, lx, ly, cb, sb, cf, ci, n):
+def _stone(par, sx, sy, r, b, lx, ly, cb, sb, cf, ci, n, tag):
     """A stone (axis sx, sy, radius r) against the grousers of link b: the segment from the first
     to the last grouser tip (the grousers' envelope: a stone larger than the grouser spacing cannot
     pass between them), penetration ``r - distance(axis, segment)``, normal from the axis. A rock
@@ -190,7 +191,7 @@ def _stone(par, sx, sy, r, b, lx, ly, cb, sb, cf, ci, n):
     if d2 < r * r and d2 > 0.0:
         d = math.sqrt(d2)
         n = _store(cf, ci, n, px - lx, py - ly, px, py, ox / d, oy / d, r - d, par[P_KR], par[P_CR], par[P_DR],
-                   par[P_MU], b, 0, K_GROUND, -1)
+                   par[P_MU], b, 0, K_GROUND, tag)
     return n
 
 

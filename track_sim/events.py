@@ -9,7 +9,10 @@ before each step, integrates the step at dt and, when :func:`redo` says so, thro
 integrates it again as K sub-steps of dt / K from the saved state; every sub-step is recorded for
 the stress estimator. A step is redone when, after it,
 
-* the set of contact pairs (link, partner, with multiplicity) differs from the instant before, or
+* the set of contact pairs (link, partner, with multiplicity) differs from the instant before
+  (with ``simulation.event_onset_force`` N > 0: a contact started or ended in the step with its
+  normal force above N after its start or before its end; a contact of the Hunt-Crossley law
+  starts and ends at zero force, so most of them do not), or
 * with ``simulation.event_kink`` > 0, a link's contact-force sum or its front-pin force (x or y)
   leaves the straight line through the two instants before by more than that many newtons.
 
@@ -19,7 +22,8 @@ K = 1 is the plain fixed-step integration (nothing saved, nothing checked).
 from __future__ import annotations
 
 from track_sim._jit import leaf
-from track_sim.contact import CF_FX, CF_FY
+from track_sim.contact import CF_FN, CF_FX, CF_FY
+from track_sim.model import P_ONSET
 
 __all__ = ["save", "restore", "link_forces", "redo", "push_history"]
 
@@ -97,11 +101,12 @@ def link_forces(M, S, front, out):
 
 
 @leaf
-def _sorted_pairs(ci, n, out):
+def _sorted_pairs(ci, n, out, fine):
     """The contact pairs of the first n contacts as codes body * 4096 + partner, sorted (insertion
-    sort: n is ~100 and the order is nearly the same from step to step)."""
+    sort: n is ~100 and the order is nearly the same from step to step); ``fine``: each contact's
+    own code, its kind and tooth space or grouser (:func:`_code`)."""
     for c in range(n):
-        code = ci[c, 0] * 4096 + ci[c, 1]
+        code = _code(ci, c, fine)
         j = c
         while j > 0 and out[j - 1] > code:
             out[j] = out[j - 1]
@@ -110,19 +115,59 @@ def _sorted_pairs(ci, n, out):
 
 
 @leaf
+def _code(ci, c, fine):
+    code = ci[c, 0] * 4096 + ci[c, 1]
+    if fine:
+        code = (code * 8 + ci[c, 2]) * 128 + min(ci[c, 3] + 1, 127)
+    return code
+
+
+@leaf
+def _has(sorted_codes, n, code):
+    """Whether code is among the first n (sorted) codes (bisection)."""
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if sorted_codes[mid] < code:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo < n and sorted_codes[lo] == code
+
+
+@leaf
+def _forceful_change(S, B, onset, pa, pb):
+    """A contact of S that B does not have with a normal force above ``onset`` after the step, or
+    one of B that S lost with its force above it before the step (pa, pb: the sorted fine codes)."""
+    n, n0 = S.ncont[0], B.ncont[0]
+    for c in range(n):
+        if S.cf[c, CF_FN] > onset and not _has(pb, n0, _code(S.ci, c, True)):
+            return True
+    for c in range(n0):
+        if B.cf[c, CF_FN] > onset and not _has(pa, n, _code(B.ci, c, True)):
+            return True
+    return False
+
+
+@leaf
 def redo(M, S, B, front, kink, n_hist, cur, pa, pb):
     """Whether the step just taken (S, from the state B before it) is to be redone as sub-steps:
-    its set of contact pairs differs from B's, or (``kink`` > 0 and two instants in S.hist) a link
-    force of ``cur`` (:func:`link_forces` of S) leaves the line through them by more than ``kink``.
-    ``pa``, ``pb``: scratch (MAX_CONTACTS,) int64."""
+    its set of contact pairs differs from B's (with ``P_ONSET`` > 0: a contact started or ended
+    with its normal force above that many newtons on its side of the step), or (``kink`` > 0 and
+    two instants in S.hist) a link force of ``cur`` (:func:`link_forces` of S) leaves the line
+    through them by more than ``kink``. ``pa``, ``pb``: scratch (MAX_CONTACTS,) int64."""
     n, n0 = S.ncont[0], B.ncont[0]
-    if n != n0:
-        return True
-    _sorted_pairs(S.ci, n, pa)
-    _sorted_pairs(B.ci, n0, pb)
-    for c in range(n):
+    onset = M.par[P_ONSET]
+    fine = onset > 0.0
+    _sorted_pairs(S.ci, n, pa, fine)
+    _sorted_pairs(B.ci, n0, pb, fine)
+    changed = n != n0
+    for c in range(min(n, n0)):
         if pa[c] != pb[c]:
-            return True
+            changed = True
+            break
+    if changed and (not fine or _forceful_change(S, B, onset, pa, pb)):
+        return True
     if kink > 0.0 and n_hist >= 2:
         h = S.hist
         for li in range(cur.shape[0]):

@@ -77,7 +77,8 @@ P_TX0 = 43  # terrain lookup: x of the first bin (m)
 P_TYMAX = 44  # terrain: highest point of ground and stones (m)
 P_SUBSTEPS = 45  # contact events (track_sim.events): a step at one is redone as this many sub-steps (1: never)
 P_KINK = 46  # a link force leaving the line through the last two instants by more than this is one (N; 0: off)
-N_PAR = 47
+P_ONSET = 47  # a contact that starts or ends is one if its force on either side of the step exceeds this (N; 0: every)
+N_PAR = 48
 
 # ---- layout of the drive state vector `drive` ----
 D_MODE = 0  # 0 hold, 1 profile (cosine ramps, ModelArrays.profile), 2 follow command with bounded acceleration

@@ -65,6 +65,7 @@ from track_sim.model import (
     P_MAXPEN,
     P_MAXSPEED,
     P_MU,
+    P_ONSET,
     P_PINY,
     P_PITCH,
     P_RAILH,
@@ -330,7 +331,7 @@ def model_parameters(c, seat_radius: float) -> np.ndarray:
     par[P_MAXIT] = s.projection_iterations
     par[P_MAXPEN] = s.max_penetration
     par[P_MAXSPEED] = s.max_speed
-    par[P_SUBSTEPS], par[P_KINK] = s.event_substeps, s.event_kink
+    par[P_SUBSTEPS], par[P_KINK], par[P_ONSET] = s.event_substeps, s.event_kink, s.event_onset_force
     par[P_CONTACTS] = 1.0
     par[P_GROUND] = 1.0
     par[P_PITCH], par[P_PINY], par[P_RAILY], par[P_RAILH] = ch.pitch, ch.pin_y, ch.rail_y, ch.rail_half_length
