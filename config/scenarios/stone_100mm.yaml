@@ -1,6 +1,8 @@
 # A 100 mm stone (a rigid cylinder of radius 50 mm lying on the road) ahead of the track.
 description: {value: "100 mm stone (rigid cylinder, radius 50 mm) at x = 2.3 m", unit: "-", source: "assumed: a fist-sized rock on a site road"}
 vehicle:
+  simulation:
+    event_kink: {value: 20.0, unit: N, source: "derived: docs/envelope_scenarios.md: the stone's plate-overhang-root gap is +2.87 / +3.24 % (free-free / supported) with 20 N against +2.84 / +3.50 % at uniform dt 5e-5 s; the default 500 N gives +1.32 / +2.31 %"}
   terrain:
     stones: {value: [[2.3, 0.05]], unit: m, source: "assumed: 100 mm diameter, ahead of the track's front end (~1.9 m with the shoe)"}
 suite:
