@@ -291,6 +291,8 @@ def main() -> None:
             for dt in dts:
                 rows.append(run_case(vehicle, dt, links, args.duration, sampling, args.events))
                 rows[-1].update(substeps=args.substeps, kink_N=kink)
+                if args.substeps > 1:
+                    rows[-1]["onset_N"] = Vehicle.from_yaml(vehicle).cfg.simulation.event_onset_force
                 print(f"  {law} dt {dt:g}{f' + {args.substeps} sub-steps at events' if args.substeps > 1 else ''}: "
                       f"{rows[-1]['wall_s']:.0f} s, {rows[-1]['redone']} steps redone", flush=True)
             results[law] = rows

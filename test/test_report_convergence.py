@@ -66,21 +66,22 @@ def test_sub_stepped_rows_are_labelled_and_matched_to_the_report_setting(tmp_pat
     table names them, the verdict uses the row of the report's own sub-stepping, the finest is a
     uniform dt, and a sub-stepped coarse dt within 10 % is named the coarsest converged setting."""
     study = tmp_path / "convergence.json"
-    ev = {**_row(4e-4, (0.43, 1.52)), "substeps": 8, "kink_N": 500.0}
+    ev = {**_row(4e-4, (0.43, 1.52)), "substeps": 8, "kink_N": 500.0, "onset_N": 100.0}
     study.write_text(json.dumps({"config_sha256": {}, "linear": [
         _row(4e-4, (0.08, 1.0)), ev, _row(1e-4, (0.45, 1.6))]}))
 
-    def ctx(k):
+    def ctx(k, onset=100.0):
         c = _ctx()
-        c.cfg.veh.cfg.simulation = SimpleNamespace(event_substeps=k, event_kink=500.0)
+        c.cfg.veh.cfg.simulation = SimpleNamespace(event_substeps=k, event_kink=500.0, event_onset_force=onset)
         return c
 
     text = "\n".join(convergence_section(ctx(8), study))
-    assert "| 4.0e-04 + 8 sub-steps at events (500 N) | 20 (4067) | 0.430 | 1.520 |" in text
+    assert "| 4.0e-04 + 8 sub-steps at events (500 N kink, 100 N onset) | 20 (4067) | 0.430 | 1.520 |" in text
     assert "| 4.0e-04 | 20 (4067) | 0.080 | 1.000 |" in text
-    assert "(dt 4.0e-04 s + 8 sub-steps at events (500 N), 20 modes) against the finest" in text
+    assert "(dt 4.0e-04 s + 8 sub-steps at events (500 N kink, 100 N onset), 20 modes) against the finest" in text
     assert "converged to 10 % (5 % off the finest at worst)" in text
-    assert "`linear` dt 4.0e-04 s + 8 sub-steps at events (500 N) with 20 modes" in text
+    assert "`linear` dt 4.0e-04 s + 8 sub-steps at events (500 N kink, 100 N onset) with 20 modes" in text
     plain = "\n".join(convergence_section(ctx(1), study))
     assert "(dt 4.0e-04 s, 20 modes) against the finest" in plain and "**not converged** (up to 82 %" in plain
     assert "is not in the study" in "\n".join(convergence_section(ctx(16), study))
+    assert "is not in the study" in "\n".join(convergence_section(ctx(8, onset=0.0), study))   # another criterion

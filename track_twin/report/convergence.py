@@ -49,10 +49,10 @@ def convergence_section(ctx, study: Path = STUDY) -> list[str]:
     laws = [k for k, v in s.items() if isinstance(v, list) and v and isinstance(v[0], dict) and "modes" in v[0]]
     return [head, f"Stored study ({origin}), contact law `{law}`, one revolution, loads sampled at every "
                   f"integration step. D = max over the revolution and all links of |vM(sigma) - vM(H^T f)|. "
-                  f"Rows 'dt + K sub-steps at events' redo each step that changes the contact set (or bends a "
-                  f"link's contact or pin force off the line of the two instants before by more than N newtons) "
-                  f"as K sub-steps of dt / K, all of them fed to the filters (`simulation.event_substeps`, "
-                  f"`event_kink`).\n",
+                  f"Rows 'dt + K sub-steps at events' redo each step in which a contact starts or ends with more "
+                  f"normal force than the row's onset threshold (or that bends a link's contact or pin force off "
+                  f"the line of the two instants before by more than N newtons) as K sub-steps of dt / K, all of "
+                  f"them fed to the filters (`simulation.event_substeps`, `event_kink`, `event_onset_force`).\n",
             "\n".join(table) + "\n", *_sampling(rows, names), _verdict(ctx, rows, names),
             "Per contact law of the study, the coarsest setting whose D is within 10 % of that law's finest at "
             "every monitored point: " + "; ".join(f"`{k}` {_coarsest_converged(s[k])}" for k in laws) + ".\n"]
@@ -92,7 +92,8 @@ def _setting(r: dict, unit: str = "") -> str:
     """A study row's integration setting: its dt (with ``unit`` after it), and its contact-event
     sub-steps if any."""
     k = int(r.get("substeps", 1))
-    return f"{r['dt']:.1e}{unit}" + (f" + {k} sub-steps at events ({r.get('kink_N', 0):g} N)" if k > 1 else "")
+    return f"{r['dt']:.1e}{unit}" + (f" + {k} sub-steps at events ({r.get('kink_N', 0):g} N kink, "
+                                     f"{r.get('onset_N', 0):g} N onset)" if k > 1 else "")
 
 
 def _finest(rows: list[dict]) -> dict:
@@ -118,11 +119,14 @@ def _verdict(ctx, rows: list[dict], names: list[str]) -> str:
     dt, modes = ctx.cfg.step_dt, str(ctx.cfg.link.n_modes)
     sim = getattr(ctx.cfg.veh.cfg, "simulation", None)
     k, kink = int(getattr(sim, "event_substeps", 1)), float(getattr(sim, "event_kink", 0.0))
+    onset = float(getattr(sim, "event_onset_force", 0.0))
     finest = _finest(rows)
     top = max(finest["modes"], key=int)
     mine = next((r for r in rows if abs(r["dt"] - dt) <= 1e-12 * max(dt, 1e-30) and int(r.get("substeps", 1)) == k
-                 and (k == 1 or abs(float(r.get("kink_N", 0.0)) - kink) <= 1e-9)), None)
-    setting = f"dt {dt:.1e} s" + (f" + {k} sub-steps at events ({kink:g} N)" if k > 1 else "") + f", {modes} modes"
+                 and (k == 1 or (abs(float(r.get("kink_N", 0.0)) - kink) <= 1e-9
+                                 and abs(float(r.get("onset_N", 0.0)) - onset) <= 1e-9))), None)
+    setting = f"dt {dt:.1e} s" + (f" + {k} sub-steps at events ({kink:g} N kink, {onset:g} N onset)" if k > 1
+                                  else "") + f", {modes} modes"
     if mine is None or modes not in mine["modes"]:
         return (f"This report's setting ({setting}) is not in the study; its convergence is not known from it.\n")
     a, b = mine["modes"][modes], finest["modes"][top]
