@@ -21,6 +21,7 @@ stress_node:
 
 recorder:
   topics: {value: all, unit: "-", source: "assumed: record everything the suite publishes"}
+  nice: {value: 10, unit: "-", source: "measured: bench/bench_soak.py --duration 60 --window 10 (2-core AMD EPYC VM, real time, 42 links): the recorder's threads at nice 10 gave state->stress p99 of 7-61 ms per window against 14-184 ms at 0, nothing lost; with a busy loop beside it (machine overloaded, latency 0.5-1.6 s) the bag still lost nothing (reliable topics, 1000-deep queues)"}
 
 launcher:
   discovery_timeout: {value: 180.0, unit: s, source: "measured: DDS discovery takes 0.1-2 s here, but the first run after a fresh clone compiles the numba kernels in the stress and sim nodes before they subscribe; under load that took over 30 s (fresh-clone demo failed at 30 s)"}

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 import rclpy
@@ -19,6 +20,7 @@ from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.highlevel import AnyReader
 
+from track_core.contract import Topics
 from track_twin.bag import BagReader, BagWriter, encode, repair
 from track_twin.bag import qos as bag_qos
 from track_twin.bag import schema as bag_schema
@@ -221,6 +223,38 @@ def test_record_cli_errors_are_one_line(tmp_path):
                        capture_output=True, text=True, timeout=60, env=dict(os.environ))
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert p.stderr.strip().count("\n") == 0 and "not empty" in p.stderr
+
+
+def _thread_nice(pid: int) -> dict[int, int]:
+    """Thread id -> niceness of every thread of a process (/proc/PID/task/TID/stat, field 19)."""
+    out = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            stat = (task / "stat").read_text()
+        except FileNotFoundError:   # the thread ended
+            continue
+        out[int(task.name)] = int(stat[stat.rindex(")") + 2:].split()[16])
+    return out
+
+
+def test_nice_applies_to_every_thread_of_the_recorder(node, tmp_path):
+    """``--nice N`` (track-twin up: suite.yaml recorder.nice) lowers the priority of the whole
+    recorder, its DDS and bag-writer threads too, not only of its main thread (setpriority on a pid
+    changes one thread on Linux)."""
+    base = os.nice(0)
+    pubs = make_publishers(node, [Topics.CLOCK])
+    proc = start_recorder(tmp_path / "bag", "--topics", Topics.CLOCK, "--nice", "7")
+    try:
+        wait_matched(pubs, proc)
+        nice = _thread_nice(proc.pid)
+        assert len(nice) > 3, nice                      # DDS runs its own threads
+        assert set(nice.values()) == {min(19, base + 7)}, nice
+    finally:
+        code, _, err = stop(proc, signal.SIGINT)
+    assert code == 0, err
+    p = subprocess.run([sys.executable, "-m", "track_twin.record", "-o", str(tmp_path / "b2"), "--nice", "20"],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and p.stderr.strip().count("\n") == 0 and "--nice" in p.stderr, p.stderr
 
 
 def test_publishers_vanishing_mid_run_still_gives_a_finalised_bag(node, tmp_path):

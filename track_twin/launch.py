@@ -124,6 +124,7 @@ class Launcher:
         if self.record:
             names = recorded_topics(self.cfg)
             self._record_topics = [] if names is None else ["--topics", *names]
+            self._record_topics += ["--nice", str(self.cfg.recorder.nice)] if self.cfg.recorder.nice else []
             self.bags.append(self.record)
             self.children["record"] = Child("record", self._record_argv(self.record))
         # the stress node subscribes to the states only once the launcher (and the recorder) matched

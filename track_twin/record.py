@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
 import threading
@@ -250,6 +251,19 @@ def default_output() -> Path:
     return Path("runs") / datetime.now().strftime("record_%Y%m%d_%H%M%S")
 
 
+def lower_priority(increment: int) -> None:
+    """Raise the niceness of every thread of this process by ``increment``: the threads to come
+    (the bag writer's, DDS's) inherit it from this one, and the ones already running (numpy's
+    BLAS pool, started at import) are set one by one (on Linux a niceness is a thread's)."""
+    new = os.nice(increment)
+    tasks = Path("/proc/self/task")
+    for task in tasks.iterdir() if tasks.is_dir() else ():
+        try:
+            os.setpriority(os.PRIO_PROCESS, int(task.name), new)
+        except (ProcessLookupError, PermissionError):   # ended meanwhile; raising is always allowed
+            pass
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="track-record", description="Record ROS 2 topics into a rosbag2-layout "
                                 "MCAP bag (BAG/BAG_0.mcap + BAG/metadata.yaml).")
@@ -270,11 +284,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth", type=int, default=1000, help="subscription history depth (default 1000)")
     p.add_argument("--namespace", default="", help="the twin's namespace: record /NAME/track/... (default: the "
                    "root namespace)")
+    p.add_argument("--nice", type=int, default=0, choices=range(20), metavar="N",
+                   help="run at this niceness, every thread (0-19; track-twin up: suite.yaml recorder.nice)")
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.nice:
+        lower_priority(args.nice)
     try:
         namespace = normalize_namespace(args.namespace)
     except ValueError as e:

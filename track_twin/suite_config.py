@@ -37,6 +37,9 @@ SUITE_SCHEMA = {
     },
     "recorder": {
         "topics": Param(str, "-", doc="'all' suite topics or a comma-separated list"),
+        "nice": Param(int, "-", ge=0, le=19, optional=True, default=0,
+                      doc="the recorder's niceness (every thread, its DDS threads included): a sink with deep "
+                          "queues yields the CPU to the live simulation and stress nodes"),
     },
     "launcher": {
         "discovery_timeout": Param(float, "s", gt=0.0, le=600.0, doc="wait for every node to match"),
