@@ -77,7 +77,10 @@ def test_launcher_skips_a_polled_message_without_a_step_or_of_another_run():
 
 
 @pytest.mark.slow
-def test_sigterm_to_simulate_finalises_its_bag(tmp_path):
+@pytest.mark.parametrize("signame", ["SIGTERM", "SIGINT"])
+def test_sigterm_to_simulate_finalises_its_bag(tmp_path, signame):
+    """The signal ends the run after the sample being written (never inside a bag write: an
+    exception raised from the handler once left a closed but inconsistent bag), exit 130."""
     import signal
     import subprocess
     import sys
@@ -92,11 +95,12 @@ def test_sigterm_to_simulate_finalises_its_bag(tmp_path):
     while not list(bag.glob("*.mcap")) and time.monotonic() < deadline and p.poll() is None:
         time.sleep(0.2)
     time.sleep(2.0)  # some samples written
-    p.send_signal(signal.SIGTERM)
+    p.send_signal(getattr(signal, signame))
     out = p.communicate(timeout=60)[0]
-    assert p.returncode == 130 and "Traceback" not in out, out
+    assert p.returncode == 130 and "Traceback" not in out and f"interrupted ({signame})" in out, out
     r = BagReader(bag)
-    assert r.finalised and (bag / "metadata.yaml").is_file() and "/track/body_states" in r.topics
+    assert r.finalised and (bag / "metadata.yaml").is_file() and "/track/body_states" in r.topics, \
+        (r.problems, out)
 
 
 def test_up_refuses_an_existing_bag_or_a_file_as_its_record_folder(tmp_path, capsys):

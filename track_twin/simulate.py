@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +48,7 @@ def _diag_array(stamp, node: str, level: int, message: str, values: dict):
 
 def simulate(out: Path, duration: float | None, params: Path | None = None, progress: bool = True,
              overwrite: bool = False, observer=None, scenario: str | Path | None = None,
-             namespace: str = "") -> RunSummary:
+             namespace: str = "", stop: Callable[[], bool] | None = None) -> RunSummary:
     """Settle, then simulate ``duration`` s (None: the suite's ``sim_node.duration``) and write
     the bag ``out``. Returns a summary.
 
@@ -57,7 +58,9 @@ def simulate(out: Path, duration: float | None, params: Path | None = None, prog
     ``observer.sample(snapshot, stress_columns, static_columns_or_None)`` at every published
     instant (how ``track-twin sweep`` summarises a case without reading the bag back).
     ``namespace``: the twin's namespace, its topics written under it (``''``: the root one;
-    ValueError, one line, for a name ROS refuses)."""
+    ValueError, one line, for a name ROS refuses). ``stop`` (optional): asked after settling and
+    after each sample; True ends the run there with the bag finalised (how the CLI stops on
+    SIGINT/SIGTERM without interrupting a write half-way)."""
     from track_sim import Simulator, Vehicle
     from track_twin.bag import BagWriter
     from track_twin.streams import StateStream
@@ -96,10 +99,12 @@ def simulate(out: Path, duration: float | None, params: Path | None = None, prog
         epoch = time.time_ns() - int(round(sim.t * 1e9))
         writer = _BagStream(bag, epoch, suite.diagnostics.period, sim.t, observer, sim.tensions, ns)
         writer.latched(stream, sim.t)
-        for snap in sim.run(duration=duration, every=every, record=True):
+        for snap in () if stop is not None and stop() else sim.run(duration=duration, every=every, record=True):
             writer.sample(snap, stream, est, suite.stress_node.quasi_static, peak)
             if bar is not None:
                 bar.update(1)
+            if stop is not None and stop():
+                break
     if bar is not None:
         bar.close()
     return RunSummary(Path(out), writer.count, writer.count / rate, time.monotonic() - wall0, peak)
@@ -215,14 +220,25 @@ def add_simulate_command(sub) -> None:
 def _cmd_simulate(args) -> int:
     import signal
 
-    def _terminate(signum, frame):  # SIGTERM stops like Ctrl-C: the bag is finalised on the way out
-        raise KeyboardInterrupt
+    stopped: list[int] = []
 
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    def _stop(signum, frame):
+        """SIGINT/SIGTERM: the run ends after the sample being written, its bag finalised (an
+        exception raised here could cut a bag write in half); a second signal interrupts at once."""
+        if stopped:
+            raise KeyboardInterrupt
+        stopped.append(signum)
+
+    previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         summary = simulate(args.out, args.duration, args.params, progress=not args.quiet, overwrite=args.overwrite,
-                           scenario=args.scenario, namespace=args.namespace)
+                           scenario=args.scenario, namespace=args.namespace, stop=lambda: bool(stopped))
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     print(summary.table())
+    if stopped:
+        print(f"track-twin: interrupted ({signal.Signals(stopped[0]).name}); the bag holds the samples up to then",
+              file=sys.stderr)
+        return 130
     return 0
