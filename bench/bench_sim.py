@@ -46,16 +46,21 @@ def bench_run(veh: Vehicle, dt: float, every: int | None, repeat: int = 1, onset
     walls = []
     for _ in range(repeat):
         sim = Simulator(veh, dt=dt)
+        par = sim.system.model_arrays.par        # the vehicle's: every Simulator of veh shares it
+        configured = par[P_ONSET]
         if onset is not None:
-            sim.system.model_arrays.par[P_ONSET] = onset
-        sim.settle()
-        t0 = time.perf_counter()
-        if every is None:
-            sim.advance(nsteps)
-            nsnap = 0
-        else:
-            nsnap = sum(1 for _ in sim.run(duration, every=every))
-        walls.append(time.perf_counter() - t0)
+            par[P_ONSET] = onset
+        try:
+            sim.settle()
+            t0 = time.perf_counter()
+            if every is None:
+                sim.advance(nsteps)
+                nsnap = 0
+            else:
+                nsnap = sum(1 for _ in sim.run(duration, every=every))
+            walls.append(time.perf_counter() - t0)
+        finally:
+            par[P_ONSET] = configured
     wall = min(walls)
     return {"sim_s": nsteps * dt, "wall_s": wall, "rtf": nsteps * dt / wall, "steps_s": nsteps / wall,
             "us_step": wall / nsteps * 1e6, "snapshots": nsnap, "redone": sim.redone_steps, "skips": sim.skip_count,
@@ -246,7 +251,7 @@ def main() -> None:
     print(f"# track_sim speed: full model (54 bodies, {veh.dof} DOF), dt = {dt:g} s, one track revolution"
           f" ({revolution_time(veh):.2f} s sim) after settling; one core\n")
     print(f"| run (best of {args.repeat}) | sim time (s) | wall (s) [median] | RTF | steps/s | us/step | snapshots "
-          f"| steps redone at contact events (K = {Simulator(veh, dt=dt).event_substeps}) |")
+          f"| steps redone at contact events (K = {veh.cfg.simulation.event_substeps}) |")
     print("|---|---|---|---|---|---|---|---|")
     onset = veh.cfg.simulation.event_onset_force
     runs = ((f"kernel only (sim.advance), event_onset_force {onset:g} N", None, None),

@@ -124,7 +124,6 @@ class Launcher:
         if self.record:
             names = recorded_topics(self.cfg)
             self._record_topics = [] if names is None else ["--topics", *names]
-            self._record_topics += ["--nice", str(self.cfg.recorder.nice)] if self.cfg.recorder.nice else []
             self.bags.append(self.record)
             self.children["record"] = Child("record", self._record_argv(self.record))
         # the stress node subscribes to the states only once the launcher (and the recorder) matched
@@ -159,7 +158,8 @@ class Launcher:
 
     def _record_argv(self, bag: Path) -> list[str]:
         ns = ["--namespace", self.namespace] if self.namespace else []
-        return [sys.executable, "-m", "track_twin.record", "-o", str(bag), "--run-id", str(self.run_id), *ns,
+        nice = ["--nice", str(self.cfg.recorder.nice)] if self.cfg.recorder.nice else []
+        return [sys.executable, "-m", "track_twin.record", "-o", str(bag), "--run-id", str(self.run_id), *ns, *nice,
                 *self._record_topics]
 
     def _continuation_bag(self, n: int) -> Path:

@@ -66,6 +66,7 @@ def simulate(out: Path, duration: float | None, params: Path | None = None, prog
     from track_twin.streams import StateStream
 
     ns = normalize_namespace(namespace)
+    stop = stop or (lambda: False)
     custom = {"track_twin.source": "track-twin simulate"}
     sc = None
     if scenario is not None:
@@ -99,11 +100,12 @@ def simulate(out: Path, duration: float | None, params: Path | None = None, prog
         epoch = time.time_ns() - int(round(sim.t * 1e9))
         writer = _BagStream(bag, epoch, suite.diagnostics.period, sim.t, observer, sim.tensions, ns)
         writer.latched(stream, sim.t)
-        for snap in () if stop is not None and stop() else sim.run(duration=duration, every=every, record=True):
+        run = () if stop() else sim.run(duration=duration, every=every, record=True)   # stopped while settling
+        for snap in run:
             writer.sample(snap, stream, est, suite.stress_node.quasi_static, peak)
             if bar is not None:
                 bar.update(1)
-            if stop is not None and stop():
+            if stop():
                 break
     if bar is not None:
         bar.close()
