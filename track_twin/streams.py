@@ -13,6 +13,8 @@ latched /robot_description stay rclpy messages.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 from track_core.config import Section
 from track_core.contract import FRAME_GROUND, FRAME_LINK, BodyNumbering, Topics
 from track_twin.convert import ns_of, stamp_of
@@ -72,28 +74,27 @@ class StateStream:
                 (Topics.ROBOT_DESCRIPTION, String(data=robot_description(self.vcfg)))]
 
     def messages(self, t: float, step: int, bodies: dict, contacts: dict, joints: dict, loads: dict | None = None
-                 ) -> list[tuple[str, object]]:
-        """The messages of one sample (wire bytes, the markers an rclpy message); ``loads`` (a
-        Snapshot's per-step ``loads``) adds LinkLoads."""
+                 ) -> Iterator[tuple[str, object]]:
+        """The messages of one sample (wire bytes, the markers an rclpy message), each encoded as it
+        is asked for, in publication order: /clock, then LinkLoads if ``loads`` (a Snapshot's
+        per-step ``loads``) is given, since the stress node waits for it and nothing else, then the
+        state topics and the throttled views."""
         from track_twin.robot_state import joint_state_cdr, marker_array_msg
 
         body_p, contact_p, joint_p, loads_p = self._plans
         ns, run = ns_of(t), self.run_id
-        out: list[tuple[str, object]] = [
-            (Topics.CLOCK, clock_cdr(ns)),
-            (Topics.BODY_STATES, encode(body_p, ns, FRAME_GROUND, _with_step(bodies, step, run))),
-            (Topics.CONTACTS, encode(contact_p, ns, FRAME_GROUND, _with_step(contacts, step, run))),
-            (Topics.JOINT_FORCES, encode(joint_p, ns, FRAME_GROUND, _with_step(joints, step, run))),
-        ]
+        yield Topics.CLOCK, clock_cdr(ns)
         if loads is not None:
-            out.append((Topics.LINK_LOADS, link_loads_cdr(loads_p, loads, step, ns, run)))
+            yield Topics.LINK_LOADS, link_loads_cdr(loads_p, loads, step, ns, run)
+        yield Topics.BODY_STATES, encode(body_p, ns, FRAME_GROUND, _with_step(bodies, step, run))
+        yield Topics.CONTACTS, encode(contact_p, ns, FRAME_GROUND, _with_step(contacts, step, run))
+        yield Topics.JOINT_FORCES, encode(joint_p, ns, FRAME_GROUND, _with_step(joints, step, run))
         if self.joint_states:
-            out.append((Topics.JOINT_STATES, joint_state_cdr(bodies, ns, self.numbering)))
+            yield Topics.JOINT_STATES, joint_state_cdr(bodies, ns, self.numbering)
         if self._markers.due(t):
-            out.append((Topics.MARKERS, marker_array_msg(self.vcfg, bodies, contacts, stamp_of(t))))
+            yield Topics.MARKERS, marker_array_msg(self.vcfg, bodies, contacts, stamp_of(t))
         if self._tf_throttle.due(t):
-            out.append((Topics.TF, self._tf.tf(ns, bodies)))
-        return out
+            yield Topics.TF, self._tf.tf(ns, bodies)
 
 
 def _with_step(columns: dict, step: int, run_id: int = 0) -> dict:
