@@ -5,6 +5,8 @@
 Rows:
   encode (batch path)    rclpy message -> canonical CDR (track_twin.bag.encode), suite mix
   writer                 BagWriter.write of pre-encoded suite messages (zstd chunks, indexes)
+  writer, live mix X     the same with LinkLoads added (what track-record writes live at each
+                         instant), for each chunk compression X: CPU per instant and file size
   reader                 BagReader.messages (raw bytes), and decode with the embedded schemas
   recorder, flood        track-record (subprocess) under a publisher flooding 4 KB messages as fast
                          as acknowledgements allow; every message must arrive
@@ -37,10 +39,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "test"))  # test
 
 STATE = ("/clock", "/track/body_states", "/track/contacts", "/track/joint_forces", "/joint_states",
          "/track/link_stress")
+LIVE = (*STATE, "/track/link_loads")  # what the live recorder writes at each instant (loads: ~36 KB)
 T0 = 1_700_000_000_000_000_000
 
 
-def suite_steps(n: int) -> list[list[tuple[str, bytes]]]:
+def suite_steps(n: int, topics=STATE) -> list[list[tuple[str, bytes]]]:
     from helpers.bag_samples import sample
 
     from track_twin.bag import encode
@@ -48,7 +51,7 @@ def suite_steps(n: int) -> list[list[tuple[str, bytes]]]:
     distinct = min(n, 50)  # encode 50 distinct steps, reuse them (encoding is measured separately)
     steps = []
     for s in range(distinct):
-        row = [(t, encode(sample(t, s))) for t in STATE]
+        row = [(t, encode(sample(t, s))) for t in topics]
         if s % 20 == 0:
             row.append(("/track/markers", encode(sample("/track/markers", s))))
         steps.append(row)
@@ -67,14 +70,15 @@ def bench_encode(n: int) -> tuple[float, float]:
     return len(msgs) / dt, size / dt / 1e6
 
 
-def bench_writer(path: Path, steps) -> tuple[float, float, int]:
+def bench_writer(path: Path, steps, compression: str = "zstd") -> tuple[float, float, int]:
     from track_twin.bag import BagWriter
     from track_twin.topics import SUITE_TOPICS
 
+    topics = sorted({t for row in steps for t, _ in row})
     n = size = 0
     t0 = time.perf_counter()
-    with BagWriter(path) as w:
-        for t in (*STATE, "/track/markers"):
+    with BagWriter(path, compression=compression) as w:
+        for t in topics:
             w.add_topic(t, SUITE_TOPICS[t].type_name, qos_profiles=[SUITE_TOPICS[t].qos])
         for k, row in enumerate(steps):
             ts = T0 + k * 1_000_000
@@ -224,6 +228,8 @@ def bench_replay(node, bag: Path, n_expected: int) -> tuple[float, int]:
 
 
 def main() -> int:
+    from track_twin.bag.writer import COMPRESSIONS
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=5000, help="suite steps for writer/reader/replay (default 5000)")
     ap.add_argument("--flood", type=int, default=5000, help="messages per topic in the recorder flood (4 topics)")
@@ -241,6 +247,17 @@ def main() -> int:
         raw_size = sum(len(r) for row in steps for _, r in row)
         rows.append(("writer", f"{rate:,.0f}", f"{mbs:.1f}",
                      f"{n} msgs, file {size / 1e6:.1f} MB (zstd {raw_size / size:.2f}x)"))
+        live = suite_steps(min(args.steps, 2000), LIVE)
+        live_raw = sum(len(r) for row in live for _, r in row)
+        for comp in COMPRESSIONS:  # the recorder's choice (suite.yaml recorder.compression), one run
+            path = tmp / f"live_{comp}"
+            t0 = time.process_time()
+            rate, mbs, n = bench_writer(path, live, comp)
+            cpu_ms = (time.process_time() - t0) / len(live) * 1e3
+            size = (path / f"{path.name}_0.mcap").stat().st_size
+            rows.append((f"writer, live mix {comp}", f"{rate:,.0f}", f"{mbs:.1f}",
+                         f"{cpu_ms:.3f} ms CPU per instant, file {size / 1e6:.1f} MB ({live_raw / size:.2f}x)"))
+            shutil.rmtree(path)
         rate, mbs, drate = bench_reader(tmp / "w")
         rows.append(("reader (raw)", f"{rate:,.0f}", f"{mbs:.1f}", "BagReader.messages"))
         rows.append(("reader (decode)", f"{drate:,.0f}", "", "body_states+link_stress, rosbags objects"))

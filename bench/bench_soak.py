@@ -119,6 +119,7 @@ class Watch:
         self.faults: dict[str, str] = {}
         self.sim_finished: dict | None = None
         self.sim_pace: dict = {}
+        self.scheduling: dict[str, list[str]] = {}  # node -> its scheduling statuses, in order
 
     def _on_diag(self, msg) -> None:
         now = time.monotonic()
@@ -132,6 +133,8 @@ class Watch:
                 self.sim_finished = vals
             elif st.name == "track_sim_node: pace":
                 self.sim_pace = vals
+            elif st.name.endswith(": scheduling"):
+                self.scheduling.setdefault(st.name.split(":")[0], []).append(st.message)
 
     def spin(self, timeout: float) -> None:
         from track_twin.bag.cdr import header_step
@@ -296,6 +299,7 @@ def summarise(duration, window, code, lines, watch, mem, cpu, b, t_start, bag, l
     res["memory_ref_s"] = memory_ref
     res["stress_faults"] = watch.faults
     res["sim_pace"] = watch.sim_pace
+    res["scheduling"] = {n: list(dict.fromkeys(v)) for n, v in watch.scheduling.items()}  # each message once
     res["live_stress_duplicates"] = watch.duplicates
     # CPU of each process (cores) and the machine's load, after the first window
     busy = [c for c in cpu if c[0] >= window] or cpu
@@ -357,6 +361,8 @@ def format_table(res: dict) -> str:
                + f"; machine load average {res['loadavg_mean']:.2f} (other users' processes included)")
     out.append(f"stress node faults: {res['stress_faults'] or 'none'}; sim pace: "
                + ", ".join(f"{k}={res['sim_pace'].get(k)}" for k in ("achieved_rtf", "slips")))
+    out.append("scheduling: " + ("; ".join(f"{n}: {' -> '.join(v)}" for n, v in res.get("scheduling", {}).items())
+                                 or "not reported"))
     out.append("verdict: " + ", ".join(f"{k} {'PASS' if v else 'FAIL'}" for k, v in res["verdict"].items()))
     return "\n".join(out)
 

@@ -13,15 +13,18 @@ sim_node:
   tf_rate_hz: {value: 50.0, unit: Hz, source: "measured (bench/bench_tf.py, 2-core VM at load 8-10): a /tf of 53 transforms costs the sim node 0.19-0.39 ms (encode + publish) and the recorder ~0.6 ms with its per-message cost, 1.7 KB of bag; every 5th sample (50 Hz) is 0.9-2 % + 3 % of a core and 86 KB/s, above the 30 frames/s rviz2 draws (tf2 interpolates between stamps); every sample (250 Hz) would be 5-10 % + 14-16 % and 430 KB/s"}
   max_chassis_force: {value: 1.0e6, unit: N, source: "assumed: ~10x the weight of the modelled side (~10.5 t, ~0.1 MN); a larger /track/chassis_wrench force is a unit or scale error of the sender, not a load"}
   max_chassis_torque: {value: 5.0e6, unit: N m, source: "assumed: the force limit at ~5 m, about the length of the track"}
+  realtime_priority: {value: 0, unit: "-", source: "measured (bench/bench_soak.py --duration 60 --window 10, 2-core AMD EPYC VM, real time, 42 links, recorder on): with the simulation at SCHED_RR 10 and the stress node at 20, state->stress p99 4.0-5.5 ms per 10 s window while the host was quiet (both normal: 12-70 ms); but once the host was short of CPU (the simulation fell behind its pace) the two real-time processes starved the recorder for seconds and the bag lost 200-600 samples per reliable topic in 60 s; so off by default: set it only where the machine has a core to spare beyond the suite's ~1.6"}
 
 stress_node:
   link_config: {value: link_fe.yaml, unit: "-", source: "assumed: the embedded default link"}
   monitored_links: {value: all, unit: "-", source: "assumed: a digital twin watches every link by default"}
   quasi_static: {value: false, unit: "-", source: "assumed: the static analysis is a comparison, off live"}
+  realtime_priority: {value: 0, unit: "-", source: "measured: see sim_node.realtime_priority (off by default for the same reason); when used, set it above the simulation's (20 over 10), so a block of loads is filtered as soon as it arrives"}
 
 recorder:
   topics: {value: all, unit: "-", source: "assumed: record everything the suite publishes"}
   nice: {value: 10, unit: "-", source: "measured: bench/bench_soak.py --duration 60 --window 10 (2-core AMD EPYC VM, real time, 42 links): the recorder's threads at nice 10 gave state->stress p99 of 7-61 ms per window against 14-184 ms at 0, nothing lost; with a busy loop beside it (machine overloaded, latency 0.5-1.6 s) the bag still lost nothing (reliable topics, 1000-deep queues)"}
+  compression: {value: lz4, unit: "-", source: "measured (1 MiB chunks of a simulate bag, this VM): zstd level 3 (the mcap library's) 5.9 ms per chunk at ratio 1.32, lz4 0.87 ms at 1.22 (bag 8 % larger); the recorder compresses ~16 chunks/s live, so lz4 frees ~0.08 of a core"}
 
 launcher:
   discovery_timeout: {value: 180.0, unit: s, source: "measured: DDS discovery takes 0.1-2 s here, but the first run after a fresh clone compiles the numba kernels in the stress and sim nodes before they subscribe; under load that took over 30 s (fresh-clone demo failed at 30 s)"}

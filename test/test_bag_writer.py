@@ -258,3 +258,29 @@ def test_crash_of_a_split_bag_loses_at_most_the_open_chunk(tmp_path):
     assert rep.messages_recovered == salvaged
     with AnyReader([path]) as r:
         assert sum(1 for _ in r.messages()) == salvaged
+
+
+@pytest.mark.parametrize("compression", ["lz4", "none"])
+def test_other_chunk_compressions_read_back_with_rosbags(tmp_path, compression):
+    """BagWriter(compression=) (track-record --compression, suite.yaml recorder.compression): the
+    chunks carry that compression and rosbags (a reader nobody here wrote) gives back every message."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    written = []
+    with BagWriter(tmp_path / "b", chunk_size=4096, compression=compression) as w:
+        for spec in SUITE_TOPICS.values():
+            w.add_topic(spec.name, spec.type_name, qos_profiles=[spec.qos])
+        for step in range(20):
+            for k, topic in enumerate(SUITE_TOPICS):
+                raw = encode(sample(topic, step))
+                w.write(topic, raw, T0 + step * 1_000_000 + k)
+                written.append((topic, raw))
+    with open(tmp_path / "b" / "b_0.mcap", "rb") as f:
+        kinds = {r.compression for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)}
+    assert kinds == {"" if compression == "none" else compression}
+    with AnyReader([tmp_path / "b"]) as r:
+        got = [(c.topic, bytes(raw)) for c, _, raw in r.messages()]
+    assert got == written
+    with pytest.raises(BagWriteError, match="compression 'gzip' is not one of zstd, lz4, none"):
+        BagWriter(tmp_path / "c", compression="gzip")

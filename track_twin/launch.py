@@ -158,8 +158,9 @@ class Launcher:
 
     def _record_argv(self, bag: Path) -> list[str]:
         ns = ["--namespace", self.namespace] if self.namespace else []
-        nice = ["--nice", str(self.cfg.recorder.nice)] if self.cfg.recorder.nice else []
-        return [sys.executable, "-m", "track_twin.record", "-o", str(bag), "--run-id", str(self.run_id), *ns, *nice,
+        opts = ["--nice", str(self.cfg.recorder.nice)] if self.cfg.recorder.nice else []
+        opts += ["--compression", self.cfg.recorder.compression]
+        return [sys.executable, "-m", "track_twin.record", "-o", str(bag), "--run-id", str(self.run_id), *ns, *opts,
                 *self._record_topics]
 
     def _continuation_bag(self, n: int) -> Path:

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import signal
 import sys
 import threading
@@ -53,9 +52,10 @@ from track_twin.argtypes import OneLineParser, positive_seconds
 from track_twin.bag import qos as qos_mod
 from track_twin.bag.cdr import installed_codec, wire_form
 from track_twin.bag.errors import BagError, SchemaError
-from track_twin.bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
+from track_twin.bag.writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
 from track_twin.nodes.common import take_queued
 from track_twin.provenance import RUN_ID_KEY
+from track_twin.runtime.priority import lower_priority
 from track_twin.startup import recorder_matched_line
 from track_twin.topics import SUITE_TOPICS, normalize_namespace, resolve
 
@@ -251,19 +251,6 @@ def default_output() -> Path:
     return Path("runs") / datetime.now().strftime("record_%Y%m%d_%H%M%S")
 
 
-def lower_priority(increment: int) -> None:
-    """Raise the niceness of every thread of this process by ``increment``: the threads to come
-    (the bag writer's, DDS's) inherit it from this one, and the ones already running (numpy's
-    BLAS pool, started at import) are set one by one (on Linux a niceness is a thread's)."""
-    new = os.nice(increment)
-    tasks = Path("/proc/self/task")
-    for task in tasks.iterdir() if tasks.is_dir() else ():
-        try:
-            os.setpriority(os.PRIO_PROCESS, int(task.name), new)
-        except (ProcessLookupError, PermissionError):   # ended meanwhile; raising is always allowed
-            pass
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="track-record", description="Record ROS 2 topics into a rosbag2-layout "
                                 "MCAP bag (BAG/BAG_0.mcap + BAG/metadata.yaml).")
@@ -286,6 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "root namespace)")
     p.add_argument("--nice", type=int, default=0, choices=range(20), metavar="N",
                    help="run at this niceness, every thread (0-19; track-twin up: suite.yaml recorder.nice)")
+    p.add_argument("--compression", default="zstd", choices=tuple(COMPRESSIONS),
+                   help="chunk compression (default zstd; lz4 costs ~1/6 of its CPU for 8 %% larger files; "
+                        "track-twin up: suite.yaml recorder.compression)")
     return p
 
 
@@ -309,7 +299,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         custom = {RUN_ID_KEY: str(args.run_id)} if args.run_id else None
         writer = BagWriter(out, chunk_size=args.chunk_size, flush_interval=args.flush_interval,
-                           max_file_bytes=args.max_bag_size or None, custom_data=custom).open()
+                           max_file_bytes=args.max_bag_size or None, custom_data=custom,
+                           compression=args.compression).open()
     except BagError as e:
         print(f"track-record: {e}", file=sys.stderr)
         return 2

@@ -29,17 +29,25 @@ SUITE_SCHEMA = {
                                    doc="a /track/chassis_wrench force (x, y) above this is a fault and ignored"),
         "max_chassis_torque": Param(float, "N m", gt=0.0, le=1.0e10,
                                     doc="a /track/chassis_wrench torque (z) above this is a fault and ignored"),
+        "realtime_priority": Param(int, "-", ge=0, le=99, optional=True, default=0,
+                                   doc="SCHED_RR priority of the node's process while it keeps pace (0 = normal "
+                                       "scheduling; dropped for good once it falls behind; never when free running)"),
     },
     "stress_node": {
         "link_config": Param(str, "-", doc="link FE YAML, absolute or relative to the config folder"),
         "monitored_links": Param(str, "-", doc="'all' or a list like '13,20-25' (the vehicle's link numbers)"),
         "quasi_static": Param(bool, "-", doc="also publish the static-analysis stresses (quasi_static: true)"),
+        "realtime_priority": Param(int, "-", ge=0, le=99, optional=True, default=0,
+                                   doc="SCHED_RR priority of the node's process (0 = normal scheduling); above the "
+                                       "simulation node's, so a stress is computed as soon as its loads arrive"),
     },
     "recorder": {
         "topics": Param(str, "-", doc="'all' suite topics or a comma-separated list"),
         "nice": Param(int, "-", ge=0, le=19, optional=True, default=0,
                       doc="the recorder's niceness (every thread, its DDS threads included): a sink with deep "
                           "queues yields the CPU to the live simulation and stress nodes"),
+        "compression": Param(str, "-", choices=("zstd", "lz4", "none"), optional=True, default="zstd",
+                             doc="chunk compression of the bag (track-record --compression)"),
     },
     "launcher": {
         "discovery_timeout": Param(float, "s", gt=0.0, le=600.0, doc="wait for every node to match"),

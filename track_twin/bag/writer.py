@@ -4,7 +4,7 @@ What it writes (the rules of rosbag2's MCAP storage plugin, ROS 2 Jazzy):
 header profile ``ros2``; one schema per type (``pkg/msg/Type``, encoding ``ros2msg``, the full text
 with dependencies, see :mod:`track_twin.bag.schema`); one channel per topic (message encoding
 ``cdr``, metadata ``offered_qos_profiles`` (YAML list) and ``topic_type_hash`` (RIHS01)); messages
-in zstd chunks with CRCs and message indexes; on close a ``rosbag2`` metadata record
+in compressed chunks (zstd unless told otherwise) with CRCs and message indexes; on close a ``rosbag2`` metadata record
 (``serialized_metadata``), the summary (schemas, channels, statistics, chunk and metadata indexes,
 summary offsets) and the footer; then ``metadata.yaml`` (version 9).
 
@@ -42,6 +42,8 @@ from track_twin.bag.errors import BagError, BagExistsError, BagWriteError
 from track_twin.bag.metadata import ROS_DISTRO, TopicInfo, bag_info, dump_info, write_metadata_yaml
 
 DEFAULT_CHUNK_SIZE = 1 << 20  # bytes of uncompressed records per chunk
+COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+"""Chunk compressions a bag can be written with (the names of ``track-record --compression``)."""
 _TOPIC = re.compile(r"^/[A-Za-z0-9_~{}/]*$")
 
 
@@ -132,6 +134,9 @@ class BagWriter:
         file_name: name of the first ``.mcap`` inside the directory (default ``<dir name>_0.mcap``;
             later files of a split bag replace a trailing ``_0`` with ``_1``, ``_2`` ...).
         max_file_bytes: start a new file once the current one is this large (None: never split).
+        compression: of the chunks, one of :data:`COMPRESSIONS`: ``zstd`` (the mcap library's level 3:
+            the smallest files, ~6 ms per 1 MiB chunk of suite data here), ``lz4`` (~0.9 ms, 8 % larger;
+            what a live recorder on a busy machine wants) or ``none``.
 
     Thread safe (one lock); the recorder writes from its executor thread.
     """
@@ -139,8 +144,11 @@ class BagWriter:
     def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = DEFAULT_CHUNK_SIZE,
                  flush_interval: float | None = None, overwrite: bool = False,
                  custom_data: Mapping[str, str] | None = None, file_name: str | None = None,
-                 max_file_bytes: int | None = None) -> None:
+                 max_file_bytes: int | None = None, compression: str = "zstd") -> None:
         self.path, self.mcap_path = bag_paths(path, file_name)
+        if compression not in COMPRESSIONS:
+            raise BagWriteError(f"compression {compression!r} is not one of {', '.join(COMPRESSIONS)}")
+        self._compression = COMPRESSIONS[compression]
         if max_file_bytes is not None and max_file_bytes < 2 * max(chunk_size, 1024):
             raise BagWriteError(f"max_file_bytes {max_file_bytes} is below two chunks ({2 * chunk_size} bytes)")
         self._max_file_bytes = max_file_bytes
@@ -195,7 +203,7 @@ class BagWriter:
             self._sink = _Sink(self.mcap_path)
         except OSError as e:
             raise BagWriteError(f"{self.path}: cannot create the bag ({e.strerror or e})") from None
-        self._writer = Writer(self._sink, chunk_size=self._chunk_size, compression=CompressionType.ZSTD,
+        self._writer = Writer(self._sink, chunk_size=self._chunk_size, compression=self._compression,
                               index_types=IndexType.ALL, repeat_channels=True, repeat_schemas=True,
                               use_chunking=True, use_statistics=True, use_summary_offsets=True,
                               enable_crcs=True)

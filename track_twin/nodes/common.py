@@ -25,7 +25,7 @@ from track_core.contract import EXIT_CONFIG, EXIT_OK, Topics
 from track_twin.runtime.health import HealthStatus
 
 __all__ = ["split_args", "declare_section", "declare_run_id", "run_node", "spin_node", "DiagnosticsPublisher",
-           "unmatched_subscribers", "matched_publishers", "take_queued"]
+           "unmatched_subscribers", "matched_publishers", "take_queued", "apply_realtime"]
 
 
 def split_args(argv: Sequence[str] | None, description: str,
@@ -75,6 +75,28 @@ def declare_run_id(node) -> int:
     if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value < 2**63:
         raise ConfigError("ROS parameters", "run_id", f"{value!r} is not an integer in [0, 2**63)")
     return value
+
+
+def apply_realtime(node) -> bool:
+    """Run the process of ``node`` (one built by :func:`run_node`, alone in its process) at the
+    real-time priority it asks for in its ``realtime_priority`` attribute (``SCHED_RR``,
+    :func:`track_twin.runtime.priority.set_realtime`; 0 or none: normal scheduling) and say so on
+    its ``scheduling`` status: OK with the policy, or WARN with the one-line reason it was refused
+    (also logged). Sets and returns ``node.realtime``: True if the process now runs real-time.
+    Nodes composed into one process (tests, a container) are left alone: a priority is a
+    process's, not a node's."""
+    from track_twin.runtime.health import OK, WARN
+    from track_twin.runtime.priority import policy_name, set_realtime
+
+    priority = int(getattr(node, "realtime_priority", 0) or 0)
+    why = set_realtime(priority) if priority > 0 else None
+    node.realtime = priority > 0 and why is None
+    if why is None:
+        node.health.set("scheduling", OK, policy_name())
+    else:
+        node.get_logger().warning(why)
+        node.health.set("scheduling", WARN, why)
+    return node.realtime
 
 
 def take_queued(sub, handle: Callable[[bytes, dict], None], limit: int) -> int:
@@ -161,7 +183,8 @@ def run_node(factory: Callable[..., object], argv: Sequence[str] | None, descrip
     """The ``main`` of a node: parse options, load the suite YAML, ``rclpy.init`` without rclpy's
     own signal handlers (SIGINT and SIGTERM set a stop flag instead, so the node stops in order:
     its threads first, then its final diagnostics, then the context), build the node with
-    ``factory(suite_cfg, own_args, context=...)`` and spin it in a SingleThreadedExecutor."""
+    ``factory(suite_cfg, own_args, context=...)``, give the process the node's real-time priority
+    (:func:`apply_realtime`) and spin it in a SingleThreadedExecutor."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -182,6 +205,8 @@ def run_node(factory: Callable[..., object], argv: Sequence[str] | None, descrip
         ex = SingleThreadedExecutor(context=ctx)
         ex.add_node(node)
         try:
+            if hasattr(node, "realtime_priority"):
+                apply_realtime(node)
             return int(spin_node(node, ex, stop) or EXIT_OK)
         finally:
             ex.remove_node(node)

@@ -53,7 +53,8 @@ from track_twin.nodes.common import (
     run_node,
     unmatched_subscribers,
 )
-from track_twin.runtime.health import ERROR, HealthStatus
+from track_twin.runtime.health import ERROR, OK, WARN, HealthStatus
+from track_twin.runtime.priority import set_normal
 from track_twin.runtime.sim_loop import SimRunner
 from track_twin.runtime.wrench import WrenchLimits
 from track_twin.topics import SIM_SERVICES, TOPICS, message_class, qos_profile, resolve
@@ -90,6 +91,7 @@ class SimNode(Node):
                                 wrench_limits=WrenchLimits(p["max_chassis_force"], p["max_chassis_torque"]))
         if start_paused:
             self.runner.pause()
+        self._realtime(p["realtime_priority"], p["real_time_factor"])
         self.diag = DiagnosticsPublisher(self, self.health, suite_cfg.diagnostics.period,
                                          sim_time=lambda: self.runner.sim_time)
         ns = self.get_namespace()
@@ -104,6 +106,24 @@ class SimNode(Node):
         for name in SIM_SERVICES:
             self.create_service(Trigger, f"~/{name}", self._service(getattr(self.runner, name), name))
         self.thread = threading.Thread(target=self.runner.run, name="sim-stepper", daemon=True)
+
+    def _realtime(self, priority: int, rtf: float) -> None:
+        """The process's real-time priority (run_node applies it), only while paced: a free-running
+        simulation, or one that falls behind its pace, would take a whole core from every normal
+        process, so it is dropped for good at the first second behind."""
+        self.realtime_priority = priority if rtf > 0 else 0
+        self.realtime = False
+        if priority > 0 and rtf <= 0:
+            self.health.set("scheduling", OK, "SCHED_OTHER (free running: real-time priority only when paced)")
+
+        def behind(achieved: float) -> None:
+            if self.realtime:
+                set_normal()
+                self.realtime = False
+                self.health.set("scheduling", WARN, f"SCHED_OTHER: real-time priority {priority} dropped, the "
+                                f"simulation fell behind its pace (real-time factor {achieved:.2f})")
+
+        self.runner.on_behind = behind
 
     # ---- life cycle -------------------------------------------------------------------------------
     def start(self) -> None:

@@ -90,6 +90,7 @@ class StressNode(Node):
         est = stress_estimator(suite_cfg, p["link_config"], p["monitored_links"])
         _warm(est)
         self.health = HealthStatus(NAME)
+        self.realtime_priority = p["realtime_priority"]  # for the process (run_node), SCHED_RR
         self.health.set("input", OK, "waiting for link loads")
         self.health.set("filter", OK, "at rest (no input yet)", warmup_steps=est.warmup_steps)
         nominal = float(suite_cfg.sim_node.publish_rate_hz) * float(suite_cfg.sim_node.real_time_factor)

@@ -34,6 +34,8 @@ class SimRunner:
     first sample (the node waits for its subscribers there); False ends the run with exit 4.
     on_reset(): called after a reset (the node restarts its marker throttle). wrench_limits: the
     largest accepted chassis wrench (None: no magnitude limit, only finiteness and frame).
+    on_behind(achieved) (an attribute, default None): called from the stepping thread for each
+    window of about a second in which the run fell below 95 % of the requested pace.
     """
 
     def __init__(self, sim, every: int, duration: float, rtf: float, publish: Callable, health: HealthStatus,
@@ -43,6 +45,7 @@ class SimRunner:
         self.sim, self.every, self.duration = sim, int(every), float(duration)
         self.publish, self.health = publish, health
         self.wait_ready, self.on_reset, self.sleep = wait_ready, on_reset, sleep
+        self.on_behind: Callable[[float], None] | None = None
         self._looping = False
         self.period = self.every * sim.dt
         self.pacer = Pacer(rtf, self.period, clock=clock)
@@ -218,6 +221,8 @@ class SimRunner:
         if rtf > 0 and achieved < 0.95 * rtf:
             self.health.set("pace", WARN, f"cannot keep pace: achieved real-time factor {achieved:.2f} < requested "
                             f"{rtf:g}", **values)
+            if self.on_behind is not None:
+                self.on_behind(achieved)
         else:
             self.health.set("pace", OK, "keeping pace" if rtf > 0 else "free running", **values)
 
