@@ -119,6 +119,7 @@ def test_a_free_running_simulation_asks_for_no_real_time(config_dir):
     import rclpy
     from rclpy.parameter import Parameter
 
+    from track_twin.nodes.common import apply_realtime
     from track_twin.nodes.sim_node import SimNode
     from track_twin.nodes.stress_node import StressNode
     from track_twin.suite_config import load_suite_params
@@ -137,6 +138,11 @@ def test_a_free_running_simulation_asks_for_no_real_time(config_dir):
         assert (paced.realtime_priority, free.realtime_priority, stress.realtime_priority,
                 default.realtime_priority) == (10, 0, 20, 0)
         assert "free running" in {s.name: s.message for s in free.health.snapshot()}["track_sim_node: scheduling"]
+        for n in (free, default):  # what run_node does with them: no priority asked for, nothing set
+            assert apply_realtime(n) is False
+        messages = {s.name: s.message for n in (free, default) for s in n.health.snapshot()}
+        assert "free running" in messages["track_sim_node: scheduling"]     # the node's own reason is kept
+        assert messages["track_stress_node: scheduling"] == "SCHED_OTHER"
         assert os.sched_getscheduler(0) == before
         for n in (paced, free, stress, default):
             n.destroy_node()

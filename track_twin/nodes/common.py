@@ -80,19 +80,21 @@ def declare_run_id(node) -> int:
 def apply_realtime(node) -> bool:
     """Run the process of ``node`` (one built by :func:`run_node`, alone in its process) at the
     real-time priority it asks for in its ``realtime_priority`` attribute (``SCHED_RR``,
-    :func:`track_twin.runtime.priority.set_realtime`; 0 or none: normal scheduling) and say so on
+    :func:`track_twin.runtime.priority.set_realtime`; 0: normal scheduling) and say so on
     its ``scheduling`` status: OK with the policy, or WARN with the one-line reason it was refused
-    (also logged). Sets and returns ``node.realtime``: True if the process now runs real-time.
+    (also logged); with no priority asked for, a status the node set itself (why it asks for
+    none) is kept. Sets and returns ``node.realtime``: True if the process now runs real-time.
     Nodes composed into one process (tests, a container) are left alone: a priority is a
     process's, not a node's."""
     from track_twin.runtime.health import OK, WARN
     from track_twin.runtime.priority import policy_name, set_realtime
 
-    priority = int(getattr(node, "realtime_priority", 0) or 0)
+    priority = node.realtime_priority
     why = set_realtime(priority) if priority > 0 else None
     node.realtime = priority > 0 and why is None
     if why is None:
-        node.health.set("scheduling", OK, policy_name())
+        if priority > 0 or not node.health.has("scheduling"):
+            node.health.set("scheduling", OK, policy_name())
     else:
         node.get_logger().warning(why)
         node.health.set("scheduling", WARN, why)

@@ -43,6 +43,11 @@ class HealthStatus:
             if level >= ERROR and (old is None or old.level < ERROR or old.message != message):
                 self._urgent = True
 
+    def has(self, aspect: str) -> bool:
+        """Whether ``aspect`` has a status yet."""
+        with self._lock:
+            return f"{self.node_name}: {aspect}" in self._status
+
     def fault(self, kind: str, aspect: str, message: str, level: int = WARN, by: int = 1, **values) -> int:
         """Count ``by`` faults of ``kind`` and set ``aspect``'s status naming it; returns the count."""
         with self._lock:
