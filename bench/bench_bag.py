@@ -264,9 +264,9 @@ def main() -> int:
 
         import rclpy
 
-        from track_twin.dds import use_short_heartbeat
+        from track_twin.dds import use_suite_profile
 
-        use_short_heartbeat()  # this process publishes: 20 ms writer heartbeat (see track_twin.dds)
+        use_suite_profile()  # 20 ms writer heartbeat, history memory given back (track_twin.dds)
         rclpy.init()
         node = rclpy.create_node("bench_bag")
         try:

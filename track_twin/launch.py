@@ -173,8 +173,11 @@ class Launcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
 
+        from track_twin.dds import use_suite_profile
+        from track_twin.nodes.common import add_heap_trim
         from track_twin.topics import message_class, qos_profile, topic
 
+        use_suite_profile()  # the children inherit it (the same profile: they would set it themselves)
         self._ctx = rclpy.Context()
         rclpy.init(context=self._ctx, args=["track-twin-up"])
         ns = self.namespace or None
@@ -199,6 +202,7 @@ class Launcher:
 
         self._ex = SingleThreadedExecutor(context=self._ctx)
         self._ex.add_node(self.node)
+        self._heap_trim = add_heap_trim(self.node)
 
     def _claim_run(self) -> None:
         """Say on this namespace's /diagnostics, from the start and every 0.5 s, that this launcher

@@ -309,8 +309,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    from track_twin.dds import use_suite_profile
+    from track_twin.nodes.common import add_heap_trim
+
+    use_suite_profile()  # the readers give a drained backlog's memory back (track_twin.dds)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(RECORDER_NODE, namespace=namespace or None)
+    add_heap_trim(node)
     topics = ["*"] if args.all else args.topics
     recorder = Recorder(node, writer, topics, depth=args.depth, namespace=namespace,
                         log=lambda line: print(f"track-record: {line}", flush=True))

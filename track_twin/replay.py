@@ -49,7 +49,7 @@ from track_twin.bag import qos as qos_mod
 from track_twin.bag.cdr import stamp_ns
 from track_twin.bag.errors import BagError
 from track_twin.bag.reader import BagReader
-from track_twin.dds import use_short_heartbeat
+from track_twin.dds import use_suite_profile
 from track_twin.provenance import RunFilter
 from track_twin.record import import_message
 from track_twin.topics import normalize_namespace, output_names, resolve
@@ -362,7 +362,7 @@ def _run_node(args: argparse.Namespace, reader: BagReader, stop: threading.Event
               show_problems: Callable[[], None]) -> int:
     """Replay on a node of its own (rclpy started and shut down here); the exit code, every error
     printed as one line."""
-    use_short_heartbeat()
+    use_suite_profile()
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 

@@ -13,7 +13,8 @@ QoS choices (all reliable and keep-last; volatile unless latched):
   1 kHz). A reliable writer can resend a sample only while it is in its history; Fast DDS's
   shared-memory transport drops samples under bursts and its default heartbeat is 3 s, so with
   depth 10 at 1 kHz /clock lost 8 of 5000 samples (measured). Every suite process also shortens
-  the writer heartbeat to 20 ms (:func:`track_twin.dds.use_short_heartbeat`). rclpy's best-effort
+  the writer heartbeat to 20 ms and gives a full history's memory back once it drains
+  (:func:`track_twin.dds.use_suite_profile`). rclpy's best-effort
   /clock subscription matches a reliable publisher.
 * ``/track/markers`` (throttled, large) and ``/diagnostics``: depth 100.
 * The inputs ``/track/cmd_sprocket_speed`` and ``/track/chassis_wrench``: depth 10 (a command

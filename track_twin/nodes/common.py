@@ -25,7 +25,7 @@ from track_core.contract import EXIT_CONFIG, EXIT_OK, Topics
 from track_twin.runtime.health import HealthStatus
 
 __all__ = ["split_args", "declare_section", "declare_run_id", "run_node", "spin_node", "DiagnosticsPublisher",
-           "unmatched_subscribers", "matched_publishers", "take_queued", "apply_realtime"]
+           "unmatched_subscribers", "matched_publishers", "take_queued", "apply_realtime", "add_heap_trim"]
 
 
 def split_args(argv: Sequence[str] | None, description: str,
@@ -99,6 +99,21 @@ def apply_realtime(node) -> bool:
         node.get_logger().warning(why)
         node.health.set("scheduling", WARN, why)
     return node.realtime
+
+
+def add_heap_trim(node, period: float = 1.0):
+    """Give the heap a drained DDS backlog freed back to the OS every ``period`` seconds of the
+    steady clock (:class:`track_twin.runtime.memory.HeapTrim`, run by the node's executor); for a
+    process's own node (:func:`run_node`, the recorder, the launcher), since the heap is the
+    process's. Returns the trimmer (its ``trims`` and ``released`` count what it did)."""
+    from rclpy.clock import Clock, ClockType
+
+    from track_twin.runtime.memory import HeapTrim
+
+    trim = HeapTrim()
+    if trim.available:
+        node.create_timer(period, trim, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    return trim
 
 
 def take_queued(sub, handle: Callable[[bytes, dict], None], limit: int) -> int:
@@ -186,19 +201,20 @@ def run_node(factory: Callable[..., object], argv: Sequence[str] | None, descrip
     own signal handlers (SIGINT and SIGTERM set a stop flag instead, so the node stops in order:
     its threads first, then its final diagnostics, then the context), build the node with
     ``factory(suite_cfg, own_args, context=...)``, give the process the node's real-time priority
-    (:func:`apply_realtime`) and spin it in a SingleThreadedExecutor."""
+    (:func:`apply_realtime`) and a heap trim (:func:`add_heap_trim`) and spin it in a
+    SingleThreadedExecutor. Fast DDS gets the suite's profile (:func:`track_twin.dds.use_suite_profile`)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from track_twin.dds import use_short_heartbeat
+    from track_twin.dds import use_suite_profile
     from track_twin.suite_config import load_suite_params
 
     own, ros = split_args(argv, description, add_args)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    use_short_heartbeat()
+    use_suite_profile()
     ctx = rclpy.Context()
     try:
         suite_cfg, _ = load_suite_params(own.params)
@@ -209,6 +225,7 @@ def run_node(factory: Callable[..., object], argv: Sequence[str] | None, descrip
         try:
             if hasattr(node, "realtime_priority"):
                 apply_realtime(node)
+            add_heap_trim(node)
             return int(spin_node(node, ex, stop) or EXIT_OK)
         finally:
             ex.remove_node(node)
