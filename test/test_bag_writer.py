@@ -284,3 +284,14 @@ def test_other_chunk_compressions_read_back_with_rosbags(tmp_path, compression):
     assert got == written
     with pytest.raises(BagWriteError, match="compression 'gzip' is not one of zstd, lz4, none"):
         BagWriter(tmp_path / "c", compression="gzip")
+
+
+def test_the_recorder_settings_offer_exactly_the_writers_compressions():
+    """suite.yaml's recorder.compression is validated without importing the writer (mcap, zstd and
+    lz4 stay out of every config load), so its choices are written twice: this ties them."""
+    from track_twin.bag.writer import COMPRESSIONS
+    from track_twin.suite_config import SUITE_SCHEMA
+
+    param = SUITE_SCHEMA["recorder"]["compression"]
+    assert set(param.choices) == set(COMPRESSIONS)
+    assert param.default in COMPRESSIONS

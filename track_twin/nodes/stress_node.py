@@ -60,6 +60,7 @@ from collections.abc import Sequence
 from rclpy.node import Node
 
 from track_core.contract import EXIT_DISCOVERY, EXIT_OK, STRESS_NODE, BodyNumbering, Topics
+from track_twin.flat_cdr import FlatDecodeError, decode, plan_of
 from track_twin.nodes.common import (
     DiagnosticsPublisher,
     declare_run_id,
@@ -71,6 +72,7 @@ from track_twin.nodes.common import (
 )
 from track_twin.runtime.health import ERROR, OK, HealthStatus
 from track_twin.runtime.stress_loop import Arrival, StressPipeline
+from track_twin.streams import link_stress_cdr
 from track_twin.topics import message_class, qos_profile, resolve, topic
 
 NAME = STRESS_NODE
@@ -129,8 +131,6 @@ class StressNode(Node):
     def _subscribe(self) -> None:
         from track_msgs.msg import LinkLoads
 
-        from track_twin.flat_cdr import plan_of
-
         self._plan = plan_of(LinkLoads)
         t = topic(Topics.LINK_LOADS)
         self.sub = self.create_subscription(LinkLoads, resolve(t.name, self.get_namespace()), self._take,
@@ -162,9 +162,6 @@ class StressNode(Node):
         take_queued(self.sub, self._take_one, DRAIN_LIMIT)
 
     def _take_one(self, raw: bytes, info) -> None:
-        from track_twin.flat_cdr import FlatDecodeError, decode
-        from track_twin.streams import link_stress_cdr
-
         taken = time.perf_counter()
         try:
             stamp_ns, _, cols = decode(raw, self._plan)
