@@ -86,6 +86,11 @@ def test_use_suite_profile_follows_the_users_publication_mode(clean_env, monkeyp
 
 def test_trim_rule():
     t = HeapTrim(min_growth=4)
+    t._base = 100
+    assert not t.due(rss=100, free=3)    # the first call: less than a backlog's worth free
+    t = HeapTrim(min_growth=4)
+    t._base = 100
+    assert t.due(rss=100, free=30)       # the first call gives back what the start-up left free
     t._base, t._low = 100, 10
     assert not t.due(rss=103, free=12)   # neither grown nor freed by 4
     assert t.due(rss=100, free=14)       # 4 freed since the least free heap seen: a backlog drained

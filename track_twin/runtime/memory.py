@@ -48,7 +48,8 @@ def resident_bytes() -> int | None:
 
 class HeapTrim:
     """Call once in a while (a 1 s timer). Trims when at least ``min_growth`` bytes of heap were
-    freed since the least free heap seen after the last trim (a backlog drained), or when the
+    freed since the least free heap seen after the last trim (a backlog drained; before the first
+    trim: when that much is free at all), or when the
     resident size grew ``min_growth`` since the last trim and at least that much of the heap is
     free. ``trims`` counts the trims, ``released`` the resident bytes they gave back."""
 
@@ -58,7 +59,8 @@ class HeapTrim:
         self.trims = 0
         self.released = 0
         self._base = resident_bytes()
-        self._low = self.free_heap()
+        self._low = 0  # the least free heap seen since the last trim; 0 before the first, so free heap
+        # left by the start-up (imports, a first burst) is given back at the first call too
 
     @property
     def available(self) -> bool:
