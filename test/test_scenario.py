@@ -14,7 +14,8 @@ from track_sim.config import load_vehicle_config
 from track_twin.scenario import resolve_scenario, scenario_folder, shipped_scenarios
 from track_twin.suite_config import load_suite_params
 
-SHIPPED = ("drawbar", "flat", "iso_c_10kmh", "iso_c_4kmh", "reverse", "step_50mm", "stone_100mm", "top_speed")
+SHIPPED = ("drawbar", "flat", "flat_3kmh", "iso_c_10kmh", "iso_c_4kmh", "reverse", "step_50mm", "stone_100mm",
+           "top_speed")
 ALL = SHIPPED + ("tensioner",)  # and the flat run with the idler on the recoil-spring tensioner
 
 
