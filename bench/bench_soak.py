@@ -45,6 +45,8 @@ os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
 import numpy as np
 
+from track_twin.runtime.memory import resident_bytes
+
 RELIABLE_SIM_TOPICS = ("/clock", "/track/body_states", "/track/contacts", "/track/joint_forces", "/joint_states")
 STEPPED = ("/track/body_states", "/track/contacts", "/track/joint_forces", "/track/link_stress")
 PROCS = ("launcher", "sim", "stress", "record")
@@ -52,14 +54,8 @@ MEMORY_LIMIT = 0.05
 
 
 def rss_kb(pid: int) -> int | None:
-    try:
-        with open(f"/proc/{pid}/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1])
-    except OSError:
-        return None
-    return None
+    rss = resident_bytes(pid)
+    return None if rss is None else rss // 1024
 
 
 def cpu_ticks(pid: int) -> int | None:

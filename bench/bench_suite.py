@@ -75,13 +75,9 @@ def cmd_accuracy(args) -> None:
 
 
 def _rss_kb(pid: int) -> int:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS"):
-                return int(line.split()[1])
-    except OSError:
-        pass
-    return 0
+    from track_twin.runtime.memory import resident_bytes
+
+    return (resident_bytes(pid) or 0) // 1024
 
 
 def cmd_live(args) -> None:

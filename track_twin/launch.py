@@ -202,7 +202,7 @@ class Launcher:
 
         self._ex = SingleThreadedExecutor(context=self._ctx)
         self._ex.add_node(self.node)
-        self._heap_trim = add_heap_trim(self.node)
+        add_heap_trim(self.node)
 
     def _claim_run(self) -> None:
         """Say on this namespace's /diagnostics, from the start and every 0.5 s, that this launcher

@@ -34,10 +34,11 @@ def _glibc():
         return None
 
 
-def resident_bytes() -> int | None:
-    """This process's resident set size (VmRSS), or None where /proc is not there."""
+def resident_bytes(pid: int | str = "self") -> int | None:
+    """The resident set size (VmRSS) of process ``pid`` (default this one), or None where /proc or
+    the process is not there."""
     try:
-        with open("/proc/self/status") as f:
+        with open(f"/proc/{pid}/status") as f:
             for line in f:
                 if line.startswith("VmRSS:"):
                     return int(line.split()[1]) * 1024
