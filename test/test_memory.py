@@ -9,27 +9,16 @@ The heap and DDS checks run in child processes: a pytest worker's heap is not a 
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
-import sys
-import textwrap
 import xml.etree.ElementTree as ET
 
 import pytest
+from helpers.procs import run_python_json
 
 from track_twin import dds
 from track_twin.runtime.memory import HeapTrim
 
 NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
-
-
-def _child(code: str, env: dict | None = None) -> dict:
-    """Run ``code`` in a fresh interpreter; it prints one JSON object as its last line."""
-    p = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=120,
-                       env=env)
-    assert p.returncode == 0, p.stderr
-    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 # ---- the profile -----------------------------------------------------------------------------------
@@ -131,7 +120,7 @@ print(json.dumps({"before": before, "grown": grown, "freed": freed, "after": res
 
 
 def test_trim_gives_a_fragmented_heap_back():
-    r = _child(FRAGMENT)
+    r = run_python_json(FRAGMENT)
     mb = {k: v / 2**20 for k, v in r.items() if k not in ("trims",)}
     assert r["grown"] - r["before"] > 30 * 2**20, mb
     assert r["freed"] - r["before"] > 25 * 2**20, mb                  # free() alone gives nothing back
@@ -195,7 +184,7 @@ def test_a_drained_backlog_gives_its_memory_back(profile):
     env = dict(os.environ)  # the session's own ROS_DOMAIN_ID and localhost discovery (conftest)
     for k in dds.USER_SETTINGS:
         env.pop(k, None)
-    r = _child(BACKLOG.replace('sys.argv[1] == "suite"', repr(profile == "suite")), env=env)
+    r = run_python_json(BACKLOG.replace('sys.argv[1] == "suite"', repr(profile == "suite")), env=env)
     mb = {k: round(v / 2**20, 1) for k, v in r.items() if isinstance(v, int) and k != "taken"}
     assert r["taken"] == 800, r
     assert r["full"] - r["before"] > 30 * 2**20, mb            # the backlog is in memory

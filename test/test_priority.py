@@ -8,22 +8,17 @@ everything else on the machine for the rest of the run."""
 
 from __future__ import annotations
 
-import json
+import functools
 import os
 import subprocess
 import sys
-import textwrap
 
 import pytest
+from helpers.procs import run_python_json
 
 from track_twin.runtime.health import HealthStatus
 
-
-def _child(code: str) -> dict:
-    """Run ``code`` in a fresh interpreter; it prints one JSON object as its last line."""
-    p = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=60)
-    assert p.returncode == 0, p.stderr
-    return json.loads(p.stdout.strip().splitlines()[-1])
+_child = functools.partial(run_python_json, timeout=60)  # a child that prints one JSON line
 
 
 POLICIES = """

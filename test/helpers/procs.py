@@ -5,11 +5,13 @@ sleeps: every wait is on a condition with a deadline)."""
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import signal
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 from collections.abc import Callable
 
@@ -55,6 +57,16 @@ class Proc:
         self.stop()
         self.log.close()
         os.unlink(self.log.name)
+
+
+def run_python_json(code: str, env: dict | None = None, timeout: float = 120.0) -> dict:
+    """Run ``code`` (dedented) in a fresh interpreter, which must exit 0 (else its stderr is the
+    failure) and print one JSON object as its last line; that object. For what must not happen in
+    the pytest process (a scheduling change, a heap or DDS state of its own)."""
+    p = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+                       timeout=timeout, env=env)
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 def spin_until(node, pred: Callable[[], bool], timeout: float, what: str, procs: tuple[Proc, ...] = ()) -> None:
