@@ -132,8 +132,8 @@ def test_trim_gives_a_fragmented_heap_back():
 # ---- over DDS ---------------------------------------------------------------------------------------
 
 BACKLOG = """
-import json, os, sys, time
-use_profile = sys.argv[1] == "suite"
+import json, os, time
+use_profile = os.environ["BACKLOG_PROFILE"] == "suite"
 from track_twin import dds
 if use_profile:
     dds.use_suite_profile()
@@ -152,15 +152,14 @@ while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
     time.sleep(0.05)
 trim = HeapTrim()
 msg = UInt8MultiArray(data=bytes(50_000))
-wire = 0
 def take_all():
     n = 0
     while sub.handle.take_message(sub.msg_type, True) is not None:
         n += 1
     return n
 for _ in range(20):                      # warm: the steady state of a reader that keeps up
-    pub.publish(msg); time.sleep(0.002); wire += take_all()
-time.sleep(0.5); wire += take_all(); trim()
+    pub.publish(msg); time.sleep(0.002); take_all()
+time.sleep(0.5); take_all(); trim()
 before = resident_bytes()
 for _ in range(800):                     # nobody takes: the reader's queue holds 800 x 50 kB
     pub.publish(msg)
@@ -184,7 +183,7 @@ def test_a_drained_backlog_gives_its_memory_back(profile):
     env = dict(os.environ)  # the session's own ROS_DOMAIN_ID and localhost discovery (conftest)
     for k in dds.USER_SETTINGS:
         env.pop(k, None)
-    r = run_python_json(BACKLOG.replace('sys.argv[1] == "suite"', repr(profile == "suite")), env=env)
+    r = run_python_json(BACKLOG, env={**env, "BACKLOG_PROFILE": profile})
     mb = {k: round(v / 2**20, 1) for k, v in r.items() if isinstance(v, int) and k != "taken"}
     assert r["taken"] == 800, r
     assert r["full"] - r["before"] > 30 * 2**20, mb            # the backlog is in memory
