@@ -14,8 +14,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from track_core.contract import GROUND
 from track_fe import LinkModel
-from track_fe.link_loads import LoadTables, block_from_loads, classify_loads, rail_weights
+from track_fe.link_loads import (
+    TIP_SNAP,
+    LoadBlock,
+    LoadTables,
+    accumulate_step,
+    block_from_loads,
+    classify_loads,
+    ground_weights,
+    rail_weights,
+)
 from track_fe.loads import resultant
 from track_sim.config import load_vehicle_config
 from track_twin.bag import BagReader
@@ -120,3 +130,58 @@ def test_leaving_out_the_pin_torques_breaks_the_moment_balance(batch_bag, config
     L["t_mz"] = np.zeros_like(L["t_mz"])
     worst = max(abs(fe_resultant(L, li, R, T)[2] - J * B.kin[-1, li, 4]) for li in range(B.link_id.size))
     assert worst > 1.0, worst
+
+
+def _one_ground_contact(px: float, py: float, fx: float, fy: float) -> LoadBlock:
+    """A block of one step: a chain of three links at rest (theta 0, no pin forces) with one ground
+    contact on the middle link at (px, py) in its frame."""
+    ids = np.array([13, 14, 15])
+    kin, pin = np.zeros((1, 3, 5)), np.zeros((1, 3, 3))
+    return LoadBlock(ids, kin, pin, np.array([1]), np.array([14]), np.array([GROUND]),
+                     np.array([[px, py, fx, fy]]), np.ones(1, dtype=np.int64))
+
+
+@pytest.mark.parametrize("px", [-0.065, -0.05, -0.0325, -0.01, 0.0, 1e-7, 0.02, 0.0325, 0.064, 0.065, 0.08])
+def test_a_ground_force_between_grouser_tips_keeps_its_moment(config_dir, px):
+    """A stone touches the grousers' envelope between two tips: the FE loads (both readings, the
+    numpy one behind the full fields and the compiled one behind the estimator) carry the force
+    and its moment about the centre of mass exactly (m x F with the contact point on the tip
+    line), so the load does not jump as the contact passes between tips. Beyond the end tips the
+    force sits on the end tip (the simulation's envelope ends there)."""
+    link = LinkModel.from_yaml(config_dir / "link_fe.yaml")
+    tips = link.mesh.grouser_tips
+    T = LoadTables.of(link.tables, tips[:, 0])
+    R = column_resultants(link)
+    fx, fy = 3.0e4, 2.0e5
+    py = float(tips[0, 1])
+    B = _one_ground_contact(px, py, fx, fy)
+    L = classify_loads(B, 0, B.link_id, 0.0, T)
+    got = fe_resultant(L, 1, R, T)
+    x = float(np.clip(px, tips[0, 0], tips[-1, 0]))
+    np.testing.assert_allclose(got[:2], [fx, fy], rtol=1e-9)
+    # a contact on (within TIP_SNAP of) a tip goes on the FE mesh's tip, ~3e-8 m from the vehicle's
+    assert abs(got[2] - (x * fy - py * fx)) <= TIP_SNAP * np.hypot(fx, fy) + 1e-9 * abs(x * fy - py * fx)
+    # the compiled reading gives the same modal forces and static stresses as the numpy one's loads
+    acc = np.zeros((1, 3, T.rail.shape[2]))
+    accumulate_step(acc, False, False, T, B, 0, np.arange(3), np.array([-1] * 13 + [0, 1, 2]), 0.0, np.empty((3, 2)))
+    want = sum(w_fx * T.ground[k, 0] + w_fy * T.ground[k, 1]
+               for k, w_fx, w_fy in zip(L["g_k"], L["g_fx"], L["g_fy"], strict=True))
+    np.testing.assert_allclose(acc[0, 1], want, rtol=1e-12, atol=1e-9 * np.abs(want).max())
+
+
+def test_ground_weights_are_continuous_along_the_tip_line():
+    """The split of a ground force between tips: weights sum to 1, reproduce x (a linear function)
+    exactly between the end tips, and change continuously (no step as a contact passes a tip or a
+    midpoint; the nearest-tip reading stepped by the whole force at each midpoint)."""
+    gx = np.array([-0.065, 0.0, 0.065])
+    xs = np.linspace(-0.08, 0.08, 3201)
+    w = np.zeros((xs.size, 3))
+    for i, x in enumerate(xs):
+        k0, w0, k1, w1 = ground_weights(float(x), gx)
+        w[i, k0] += w0
+        w[i, k1] += w1
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(w @ gx, np.clip(xs, gx[0], gx[-1]), rtol=0, atol=1.01e-6)
+    assert np.abs(np.diff(w, axis=0)).max() < 2 * (xs[1] - xs[0]) / 0.065
+    with pytest.raises(ValueError, match="ascending"):
+        LoadTables.of(None, gx[::-1])                  # checked before the tables are read

@@ -12,7 +12,9 @@ step). Per step and per monitored link it is read as the contract says:
 * the rear pin: minus the previous link's front-pin force and torque, on the rear pin;
 * contacts: with a tread wheel (idler, rollers) on the running surface, the force applied where
   its line of action crosses the running surface of the FE tables (statically exact also at a
-  rounded rail end); with the ground on the nearest grouser tip line; with the sprocket on the
+  rounded rail end); with the ground on the grouser tip lines, a contact between two tips (a
+  stone under the grousers' envelope) split linearly between them (:func:`ground_weights`:
+  statically exact, the contact point and the tips lie on one line); with the sprocket on the
   bushing (px > 0, front end) or, through the previous link's bushing, on the pin (px < 0).
 
 Two implementations of the same reading: :func:`classify_loads` (numpy, returns the loads, used
@@ -31,7 +33,7 @@ from track_core.contract import DEFAULT_NUMBERING, GROUND, SPROCKET, BodyNumberi
 from track_sim._jit import leaf
 
 __all__ = ["LOAD_GROUPS", "STATIC_GROUPS", "LoadTables", "LoadBlock", "step_of_rows", "block_steps", "block_from_loads",
-           "block_from_state", "classify_loads", "accumulate_step", "bearing_angle", "rail_weights"]
+           "block_from_state", "classify_loads", "accumulate_step", "bearing_angle", "rail_weights", "ground_weights"]
 
 LOAD_GROUPS = ("roller", "ground", "sprocket", "joint", "inertia", "centrifugal", "gravity")
 """Force groups: roller (rollers 5-12 and idler 4 on the running surface), ground (1, grouser
@@ -68,6 +70,8 @@ class LoadTables(NamedTuple):
 
     @classmethod
     def of(cls, tables, grouser_x, rail_cubic: bool = False) -> LoadTables:
+        if np.any(np.diff(np.asarray(grouser_x, dtype=float)) <= 0.0):
+            raise ValueError(f"grouser tips must be in ascending x: {list(grouser_x)}")
         return cls(float(tables.rail_x[0]), float(tables.rail_x[1] - tables.rail_x[0]), bool(rail_cubic),
                    float(tables.rail_y),
                    tables.rail, tables.ground, np.ascontiguousarray(grouser_x, dtype=float), tables.bearing,
@@ -197,9 +201,12 @@ def classify_loads(B: LoadBlock, k: int, link_ids, gravity: float, T: LoadTables
         raise ValueError(f"ContactForces: unknown partner_id {sorted(set(partner[unknown].tolist()))}")
     shift = np.where(np.abs(fy) > 1e-12 * (np.abs(fx) + 1.0), (T.rail_y - py) * fx / np.where(fy == 0, 1, fy), 0.0)
     out.update(r_link=li[treads], r_x=(px + shift)[treads], r_fx=fx[treads], r_fy=fy[treads])
-    gr = partner == GROUND
-    gk = np.argmin(np.abs(px[gr, None] - T.grouser_x[None, :]), axis=1) if np.any(gr) else np.zeros(0, int)
-    out.update(g_link=li[gr], g_k=gk.astype(np.int64), g_fx=fx[gr], g_fy=fy[gr])
+    gr = np.flatnonzero(partner == GROUND)
+    split = np.array([ground_weights(float(px[i]), T.grouser_x) for i in gr]).reshape(-1, 4)
+    two = np.repeat(gr, 2)                                          # each ground contact on two tips
+    gk, gw = split[:, [0, 2]].ravel().astype(np.int64), split[:, [1, 3]].ravel()
+    on = gw != 0.0
+    out.update(g_link=li[two][on], g_k=gk[on], g_fx=(fx[two] * gw)[on], g_fy=(fy[two] * gw)[on])
     sk = partner == SPROCKET
     n = link_ids.size
     ffx, ffy = _rot_to_local(th, B.pin[k, ci, 0], B.pin[k, ci, 1])           # front pin, own frame
@@ -215,6 +222,37 @@ def classify_loads(B: LoadBlock, k: int, link_ids, gravity: float, T: LoadTables
 
 
 # ---- compiled reading ---------------------------------------------------------------------------------
+TIP_SNAP = 1e-6
+"""m: a ground contact this close to a grouser tip (or beyond the end tips) is on that tip alone
+(the FE mesh's tips sit ~3e-8 m from the vehicle's, where the simulation puts a tip's contact)."""
+
+
+@leaf
+def ground_weights(x, grouser_x):
+    """(k0, w0, k1, w1): a ground force at link-frame x on the grouser tip lines k0, k1 with weights
+    w0 + w1 = 1: split linearly between the two tips either side (a stone touching the grousers'
+    envelope between two tips), so that its resultant and its moment about any point are the
+    force's (the contact point lies on the tip line); on one tip (w1 = 0) within TIP_SNAP of it
+    or beyond the end tips. ``grouser_x`` ascending. The earlier reading put the whole force on the
+    nearest tip: a stone's force jumped by the tip spacing as the contact passed a midpoint, a
+    load step the link answered dynamically."""
+    last = grouser_x.size - 1
+    if x <= grouser_x[0] + TIP_SNAP:
+        return 0, 1.0, 0, 0.0
+    if x >= grouser_x[last] - TIP_SNAP:
+        return last, 1.0, last, 0.0
+    j = 0
+    while j < last - 1 and x > grouser_x[j + 1]:
+        j += 1
+    span = grouser_x[j + 1] - grouser_x[j]
+    t = (x - grouser_x[j]) / span
+    if t * span < TIP_SNAP:
+        return j, 1.0, j, 0.0
+    if (1.0 - t) * span < TIP_SNAP:
+        return j + 1, 1.0, j + 1, 0.0
+    return j, 1.0 - t, j + 1, t
+
+
 @leaf
 def rail_weights(x, x0, dx, nx, cubic):
     """The running-surface table rows (i0..i3) and weights (w0..w3) of a roller force at x (link
@@ -353,13 +391,11 @@ def _contact_load(acc, per_group, T, B, n, li, c, s):
             x += (T.rail_y - py) * fx / fy
         _rail(acc, _G_ROLLER if per_group else 0, li, T, x, fx, fy)
     elif partner == GROUND:
-        kk = 0
-        for j in range(1, T.grouser_x.size):
-            if abs(px - T.grouser_x[j]) < abs(px - T.grouser_x[kk]):
-                kk = j
-        out, r0, r1 = acc[_G_GROUND if per_group else 0, li], T.ground[kk, 0], T.ground[kk, 1]
+        k0, w0, k1, w1 = ground_weights(px, T.grouser_x)
+        out = acc[_G_GROUND if per_group else 0, li]
+        a0, b0, a1, b1 = T.ground[k0, 0], T.ground[k0, 1], T.ground[k1, 0], T.ground[k1, 1]
         for w in range(out.size):
-            out[w] += r0[w] * fx + r1[w] * fy
+            out[w] += w0 * (a0[w] * fx + b0[w] * fy) + w1 * (a1[w] * fx + b1[w] * fy)
     elif partner == SPROCKET:
         _bearing(acc, _G_SPROCKET if per_group else 0, li, T, 2 if px > 0 else 1, fx, fy)
     else:

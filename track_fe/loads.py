@@ -9,8 +9,9 @@ line; pressures on surfaces: scikit-fem facet quadrature):
   x: inner bosses at the front, the cranked web in the middle, outer bosses at the rear).
   Tabulated at ``rail_table_step`` along x; a force between two table points is split linearly,
   which keeps its resultant and its moment exact (the load point moves linearly along x).
-* ``ground``: grouser-tip contacts, uniform along the tip line of the nearest grouser across the
-  full width (a flat, even ground under a stiff shoe).
+* ``ground``: grouser-tip contacts, uniform along a grouser's tip line across the full width (a
+  flat, even ground under a stiff shoe); a contact between two tips (a stone under the grousers'
+  envelope) is split linearly between their lines (``track_fe.link_loads.ground_weights``).
 * bearing sites: a pin in a bore presses on the half of the surface it faces, with the pressure
   p0 cos(angle from the force), p0 = 2 |F| / (pi r length). ``front_bore``: joint force at the
   front pin on the bushing bore (|z| <= end of the bushing); ``rear_pin``: joint force at the rear

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from track_core.contract import GROUND, STATE_TOPICS, Topics
+from track_fe.link_loads import ground_weights
 from track_twin.bag import BagReader, BagTruncatedError
 from track_twin.msg_check import MessageCheck
 from track_twin.provenance import RunFilter
@@ -134,14 +135,16 @@ class BagData:
         return out
 
     def ground_forces(self, link: int, grouser_x) -> np.ndarray:
-        """(n, 3) ground normal force (N) on each grouser tip of ``link`` (nearest tip to px)."""
-        gx = np.asarray(grouser_x, dtype=float)
+        """(n, 3) ground normal force (N) on each grouser tip of ``link``: a contact between two
+        tips (a stone) shared as the FE loads share it (:func:`track_fe.link_loads.ground_weights`)."""
+        gx = np.ascontiguousarray(grouser_x, dtype=float)
         out = np.zeros((self.n, gx.size))
         for i, c in enumerate(self.contacts):
             sel = (c["link_id"] == link) & (c["partner_id"] == GROUND)
-            if sel.any():
-                k = np.argmin(np.abs(c["px"][sel, None] - gx[None, :]), axis=1)
-                np.add.at(out[i], k, c["normal_force"][sel])
+            for x, f in zip(c["px"][sel], c["normal_force"][sel], strict=True):
+                k0, w0, k1, w1 = ground_weights(float(x), gx)
+                out[i, k0] += w0 * f
+                out[i, k1] += w1 * f
         return out
 
     # -- stresses --------------------------------------------------------------------------------

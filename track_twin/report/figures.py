@@ -169,7 +169,8 @@ def fig11_ground(ctx: Context) -> Figure:
     fig.suptitle(f"Fig. 11 analogue: the three ground contact forces on link {ctx.link}")
     name = save(fig, ctx, "fig11_ground_forces.png")
     return Figure("11", name, "Ground contact forces", f"Normal force at each grouser tip of link {ctx.link} "
-                  f"(/track/contacts partner {GROUND}, assigned to the nearest tip).", {"t": ctx.t, "forces": g})
+                  f"(/track/contacts partner {GROUND}; a contact between two tips, a stone's, shared "
+                  "between them as the FE loads share it).", {"t": ctx.t, "forces": g})
 
 
 def _stress(ctx: Context) -> tuple[dict, str]:
