@@ -384,6 +384,42 @@ def test_envelope_over_scenarios_cli(bag, tmp_path, capsys):
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
+def test_envelope_window_reports_a_phase(bag, tmp_path, capsys):
+    """``--window NAME:T0-T1``: that scenario's peaks come from the window's instants only. A
+    window around the whole run's peak gives the same peak; a window that leaves it out gives
+    each pair and point a peak no larger and inside the window, and at least one smaller; the
+    conditions table says what was analysed. A window with no step after the warm-up, or one
+    that does not parse, fails in one line (exit 2)."""
+    def peaks(md, name):
+        rows = [r.split("|")[1:-1] for r in _table_rows(md, name) if "| free-free |" in r or "| supported |" in r]
+        return [(r[1].strip(), r[2].strip(), float(r[3]), float(r[5])) for r in rows]
+
+    out = tmp_path / "env.md"
+    assert cli.main(["envelope", f"all={bag}", "--out", str(out), "--quiet"]) == 0
+    md = out.read_text()
+    assert [r for r in _table_rows(md, "all") if "| the whole run |" in r]
+    whole = peaks(md, "all")
+    tp = whole[0][3]
+    t_end = _independent(bag, "/track/body_states")[-1][0]
+    later = tp + 0.5 * (t_end - tp) < t_end - 0.05          # room after the peak for a window: else before it
+    lo, hi = (tp + 0.02, 100.0) if later else (0.0, tp - 0.02)
+    on_w = f"{tp - 0.01:.4f}-{tp + 0.01:.4f}"
+    assert cli.main(["envelope", f"on={bag}", f"off={bag}", "--out", str(out), "--quiet", "--window",
+                     f"on:{on_w}", "--window", f"off:{lo:.4f}-{hi:.4f}"]) == 0
+    md = out.read_text()
+    assert [r for r in _table_rows(md, "on") if f"| t {float(on_w.split('-')[0]):g}-" in r]
+    on, off = peaks(md, "on"), peaks(md, "off")
+    assert on[0] == whole[0]
+    for w, o in zip(whole, off):
+        assert o[:2] == w[:2] and o[2] <= w[2] and lo - 1e-9 <= o[3] <= hi + 1e-9
+    assert off[0][2] < whole[0][2]
+    capsys.readouterr()
+    for window in ("on:50-60", "on:0.5", "nobody:0-1", "on:2-1"):
+        assert cli.main(["envelope", f"on={bag}", "--quiet", "--window", window]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "window" in err[0]
+
+
 def test_span_tensions_are_the_bags_pin_forces(built, bag):
     """The track-tension section against the pin forces decoded by rosbags: the world force on
     link n from link n+1 turned into link n's axis, averaged over the pins with both links in a

@@ -168,6 +168,23 @@ def _given(specs, names: list[str]) -> dict[str, dict[str, str]]:
     return out
 
 
+def _windows(specs, names: list[str]) -> dict[str, tuple[float, float]]:
+    """``NAME:T0-T1`` items -> {name: (t0, t1)} s (ConfigError naming a bad item)."""
+    out: dict[str, tuple[float, float]] = {}
+    for spec in specs or ():
+        name, _, rest = spec.partition(":")
+        lo, dash, hi = rest.partition("-")
+        try:
+            t0, t1 = float(lo), float(hi)
+        except ValueError:
+            t0 = t1 = float("nan")
+        if not (name in names and dash and 0.0 <= t0 < t1 < float("inf")):
+            raise ConfigError("command line", "--window", f"'{spec}': expected NAME:T0-T1 (s, 0 <= T0 < T1) with "
+                                                          f"NAME one of {', '.join(names)}")
+        out[name] = (t0, t1)
+    return out
+
+
 def cmd_envelope(args: argparse.Namespace) -> int:
     """The paper's question over several (scenario, bag): the envelope section and its answer."""
     from track_twin.report.build import _bar
@@ -178,6 +195,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     named = [_named(b) for b in args.bags]
     try:
         given = _given(args.given, [n for n, _ in named])
+        windows = _windows(args.window, [n for n, _ in named])
         if args.out is not None and args.out.is_dir():
             raise ConfigError("command line", "--out", f"{args.out} is a directory (give a .md file)")
         cfg = load_configs(args.vehicle, args.link)
@@ -187,7 +205,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
             _say_ignored("envelope", data)
             bar = _bar(2 * len(data.loads), f"envelope {name}", not args.quiet, unit="block")
             summaries.append(scenario_summary(name, path, cfg, given=given.get(name), data=data,
-                                              progress=_ticker(bar)))
+                                              progress=_ticker(bar), window=windows.get(name)))
             if bar is not None:
                 bar.close()
         text = "\n".join(envelope_section(summaries))
@@ -245,6 +263,8 @@ def add_report_commands(subparsers: Any) -> None:
     e.add_argument("--out", type=Path, default=None, help="markdown file to write (default: print)")
     e.add_argument("--given", action="append", metavar="NAME:KEY=VALUE", help="a stated condition of a scenario "
                    "(e.g. 'stone:stone radius=50 mm'), printed with the answer; repeatable")
+    e.add_argument("--window", action="append", metavar="NAME:T0-T1", help="report that scenario's peaks and "
+                   "conditions over sim time T0-T1 s only (a phase: e.g. 'drawbar:4-10', the pull); repeatable")
     e.add_argument("--quiet", action="store_true", help="no progress bars")
     e.set_defaults(func=cmd_envelope)
     f.set_defaults(func=cmd_fatigue)

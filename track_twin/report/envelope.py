@@ -102,6 +102,7 @@ class ScenarioSummary:
     support_kind: str = ""
     consistency: float = float("nan")        # max |pass - bag| / max bag of the free-free von Mises
     steps: int = 0
+    window: tuple[float, float] | None = None  # the analysed interval of sim time (s); None: the whole run
 
 
 def _time_of(data, steps, dt: float) -> np.ndarray:
@@ -122,9 +123,17 @@ def _warmup_time(model, data, dt: float) -> float:
                            step_dt=dt).warmup_time
 
 
-def _peaks(h, links, t, warm: float, reg, sample_t, names) -> list[PointPeak]:
-    """The :class:`PointPeak` of each monitored point of a pass's history ``h``."""
-    keep = t >= t[0] + warm - 1e-12
+def _in_window(t: np.ndarray, window: tuple[float, float] | None) -> np.ndarray:
+    """Which instants ``t`` (s) lie in ``window`` (t0, t1), ends included (all if None)."""
+    if window is None:
+        return np.ones(np.shape(t), dtype=bool)
+    return (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
+
+
+def _peaks(h, links, t, warm: float, reg, sample_t, names, window=None) -> list[PointPeak]:
+    """The :class:`PointPeak` of each monitored point of a pass's history ``h`` (its rows after
+    the warm-up and in ``window``)."""
+    keep = (t >= t[0] + warm - 1e-12) & _in_window(t, window)
     out = []
     for j, name in enumerate(names):
         d = np.where(keep[:, None], h.vm_dynamic[:, :, j], -np.inf)
@@ -156,19 +165,24 @@ def _consistency(h, data, links, names) -> float:
     return worst / top if top > 0 else float("nan")
 
 
-def _roller_rates(data, dt: float) -> tuple[float, float]:
+def _roller_rates(data, dt: float, window=None) -> tuple[float, float]:
     """(largest roller + idler normal force on any link (N), the largest change of that force in
-    one step divided by the step (N/s)), from every step of /track/link_loads."""
+    one step divided by the step (N/s)), from every step of /track/link_loads (in ``window``)."""
     peak, rate = 0.0, 0.0
     prev = None
-    for b in data.loads:
+    for i, b in enumerate(data.loads):
         ce, lo = np.asarray(b["contact_end"]), 0
         n_links = b["link_id"].size
         first = int(b["link_id"][0])
         div = np.asarray(b.get("divisions", ()), dtype=np.int64)
+        rows = np.cumsum(1.0 / div) if div.size else np.arange(1.0, int(b["n_steps"]) + 1)
+        inside = _in_window(_time_of(data, int(data.step[i]) - block_steps(b) + rows, dt), window)
         for k in range(int(b["n_steps"])):
             sl = slice(lo, int(ce[k]))
             lo = int(ce[k])
+            if not inside[k]:
+                prev = None
+                continue
             sel = np.isin(b["contact_partner_id"][sl], ROLLERS)
             f = np.zeros(n_links)
             np.add.at(f, b["contact_link_id"][sl][sel] - first, np.hypot(b["fx"][sl][sel], b["fy"][sl][sel]))
@@ -179,14 +193,17 @@ def _roller_rates(data, dt: float) -> tuple[float, float]:
     return peak, rate
 
 
-def _conditions(data, t: np.ndarray, dt: float, f1: float) -> dict[str, float]:
-    """What the bag says about the run: duration (s), distance (m), mean speed (km/h), peak roller
-    force (N), the fastest roller-load change as the time to ramp the peak at that rate (s) and
-    in periods of the free-free first mode (-)."""
+def _conditions(data, t: np.ndarray, dt: float, f1: float, window=None) -> dict[str, float]:
+    """What the bag says about the run (or its ``window``): duration (s), distance (m), mean speed
+    (km/h), peak roller force (N), the fastest roller-load change as the time to ramp the peak at
+    that rate (s) and in periods of the free-free first mode (-)."""
     ch = data.body(CHASSIS)
-    dist = float(np.sum(np.hypot(np.diff(ch["x"]), np.diff(ch["y"]))))
-    dur = float(t[-1] - t[0])
-    peak, rate = _roller_rates(data, dt)
+    inside = _in_window(np.asarray(data.t), window)
+    x, y = np.asarray(ch["x"])[inside], np.asarray(ch["y"])[inside]
+    dist = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+    tw = t[_in_window(t, window)]
+    dur = float(tw[-1] - tw[0])
+    peak, rate = _roller_rates(data, dt, window)
     ramp = peak / rate if rate > 0 else float("inf")
     return {"duration_s": dur, "distance_m": dist, "speed_kmh": 3.6 * dist / dur if dur > 0 else float("nan"),
             "peak_roller_force_N": peak, "fastest_ramp_s": ramp, "fastest_ramp_periods": ramp * f1}
@@ -223,24 +240,39 @@ def _read(bag):
     return data
 
 
+def _check_window(data, t: np.ndarray, warm: float, window) -> None:
+    """ReportInputError unless ``window`` holds a step after the warm-up of the bag."""
+    if window is None:
+        return
+    t0, t1 = window
+    if not (t0 < t1 and np.any(_in_window(t, window) & (t >= t[0] + warm - 1e-12))):
+        raise ReportInputError(f"{data.path}: window {t0:g}-{t1:g} s holds no step after the estimator's warm-up "
+                               f"(the bag: t {t[0]:.3f}-{t[-1]:.3f} s, warm-up {warm:.3f} s)")
+
+
 def scenario_summary(name: str, bag, cfg=None, given: dict[str, str] | None = None, data=None,
-                     progress=None) -> ScenarioSummary:
+                     progress=None, window: tuple[float, float] | None = None) -> ScenarioSummary:
     """The paper's question for the recording ``bag`` of scenario ``name`` (see the module doc).
     ``cfg``: :func:`track_twin.report.recompute.load_configs` (default: the project's configs);
     ``given``: conditions of the scenario as its definition states them (printed with the
-    answer); ``data``: the bag already read (BagData with loads)."""
+    answer); ``data``: the bag already read (BagData with loads); ``window``: (t0, t1) s of sim
+    time, the interval whose peaks and conditions are reported (a phase of the run: a pull, an
+    obstacle); the modal passes still run over the whole bag, so the window's start carries the
+    history before it."""
     cfg = load_configs() if cfg is None else cfg
     data = _read(bag) if data is None else data
     ff = cfg.link
     sup = SupportedLinkModel.from_link(ff)
     t, dt = _step_times(data)
+    _check_window(data, t, _warmup_time(ff, data, dt), window)
     links = np.asarray(cfg.numbering.links)
     reg = regions(data, cfg.veh)
     names = ff.monitored_names
-    summary = ScenarioSummary(name, Path(data.path), names, {}, _conditions(data, t, dt, ff.frequencies_hz[0]),
-                              dict(given or {}), support_kind=sup.kind,
-                              frequencies={"free-free": tuple(ff.frequencies_hz[:6]),
-                                           "supported": tuple(sup.frequencies_hz[:6])}, steps=int(t.size))
+    summary = ScenarioSummary(name, Path(data.path), names, {},
+                              _conditions(data, t, dt, ff.frequencies_hz[0], window), dict(given or {}),
+                              support_kind=sup.kind, frequencies={"free-free": tuple(ff.frequencies_hz[:6]),
+                                                                  "supported": tuple(sup.frequencies_hz[:6])},
+                              steps=int(t.size), window=window)
     for pair, model in zip(PAIRS, (ff, sup)):
         # every row: the sub-steps of a redone step are instants too (a peak between steps counts)
         h = StepPass(model, links, dt, cfg.gravity, cfg.numbering.first_link, rows=True).run(
@@ -249,7 +281,7 @@ def scenario_summary(name: str, bag, cfg=None, given: dict[str, str] | None = No
         if n_steps != t.size:
             raise ReportInputError(f"{data.path}: /track/link_loads has gaps ({n_steps} steps for {t.size})")
         summary.pairs[pair] = _peaks(h, links, _time_of(data, h.step, dt), _warmup_time(model, data, dt), reg,
-                                     data.t, names)
+                                     data.t, names, window)
         if pair == "free-free":
             summary.consistency = _consistency(h, data, links, names)
     link = summary.pairs["supported"][0].link

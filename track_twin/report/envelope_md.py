@@ -21,16 +21,21 @@ def _table(head, rows) -> str:
     return "\n".join(lines + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows])
 
 
+def _window_text(s: ScenarioSummary) -> str:
+    """The analysed interval: the whole run or the summary's window."""
+    return "the whole run" if s.window is None else f"t {s.window[0]:g}-{s.window[1]:g} s"
+
+
 def conditions_table(summaries: list[ScenarioSummary]) -> str:
-    """The runs' measured conditions, one row per scenario."""
+    """The runs' measured conditions (over the analysed interval), one row per scenario."""
     rows = []
     for s in summaries:
         c = s.conditions
         given = "; ".join(f"{k} {v}" for k, v in s.given.items()) or "-"
-        rows.append((s.name, f"`{s.bag.name}`", f"{c['duration_s']:.2f}", f"{c['speed_kmh']:.2f}",
+        rows.append((s.name, f"`{s.bag.name}`", _window_text(s), f"{c['duration_s']:.2f}", f"{c['speed_kmh']:.2f}",
                      f"{c['peak_roller_force_N'] / 1e3:.1f}", f"{c['fastest_ramp_s'] * 1e3:.2f}",
                      f"{c['fastest_ramp_periods']:.1f}", given))
-    return _table(("scenario", "bag", "duration (s)", "mean speed (km/h)", "peak roller force (kN)",
+    return _table(("scenario", "bag", "analysed", "duration (s)", "mean speed (km/h)", "peak roller force (kN)",
                    "fastest roller-load ramp (ms)", "... in periods of mode 1", "stated conditions"), rows)
 
 
@@ -89,6 +94,8 @@ def artefact_answer(s: ScenarioSummary) -> str:
 def _conditions_text(s: ScenarioSummary) -> str:
     """The stated and measured conditions of a run, for the answer."""
     given = "".join(f"{k} {v}, " for k, v in s.given.items())
+    if s.window is not None:
+        given += f"{_window_text(s)}, "
     return (f"{given}speed {s.conditions['speed_kmh']:.1f} km/h, fastest roller-load ramp "
             f"{s.conditions['fastest_ramp_periods']:.1f} periods of mode 1")
 
