@@ -47,6 +47,26 @@ def test_example_sweep_expands_to_its_grid():
     assert cases[1].name == "sprocket_speed=2.0 law=hunt_crossley"
 
 
+@pytest.mark.parametrize("name", sorted(p.name for p in (REPO / "config" / "sweeps").glob("*.yaml")))
+def test_shipped_sweeps_plan_every_case(tmp_path, name):
+    """Every shipped sweep file validates and plans: each case's config passes the whole check, its
+    cases are distinct, and each swept value is in the case's own config file."""
+    planned = plan(load_sweep(REPO / "config" / "sweeps" / name), tmp_path / "out")
+    assert planned and all(p.error is None for p in planned), [p.error for p in planned if p.error]
+    assert unique(planned)[1] == 0
+    for p in planned:
+        for o in p.case.overrides:
+            file, section, key = o.key.split(".")
+            own = yaml.safe_load((p.folder / {"suite": "suite.yaml", "vehicle": "vehicle.yaml",
+                                              "link": "link_fe.yaml"}[file]).read_text())
+            assert own[section][key]["value"] == _plain(o.value), (p.case.name, o.key)
+
+
+def _plain(v):
+    """A checked value as YAML reads it back (tuples as lists)."""
+    return [_plain(x) for x in v] if isinstance(v, (list, tuple)) else v
+
+
 def test_listed_cases_cross_the_grid(tmp_path):
     path = write(tmp_path, grid={"vehicle.drive.sprocket_speed": {"values": [1.0, 2.0], "unit": "rad/s",
                                                                   "source": "assumed: test"}},
