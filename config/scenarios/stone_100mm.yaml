@@ -2,7 +2,7 @@
 description: {value: "100 mm stone (rigid cylinder, radius 50 mm) at x = 2.3 m", unit: "-", source: "assumed: a fist-sized rock on a site road"}
 vehicle:
   simulation:
-    event_kink: {value: 20.0, unit: N, source: "derived: docs/envelope_scenarios.md: the stone's plate-overhang-root gap is +2.87 / +3.24 % (free-free / supported) with 20 N against +2.84 / +3.50 % at uniform dt 5e-5 s; the default 500 N gives +1.32 / +2.31 %"}
+    event_kink: {value: 20.0, unit: N, source: "derived: docs/envelope_scenarios.md: with 20 N the stone's peaks are within 0.6 % of a uniform dt 5e-5 s run (plate overhang root 289.3 against 290.9 MPa), with the vehicle's 500 N 1.9 % low (285.5 MPa); the gaps within 0.1 point either way"}
   terrain:
     stones: {value: [[2.3, 0.05]], unit: m, source: "assumed: 100 mm diameter, ahead of the track's front end (~1.9 m with the shoe)"}
 suite:
