@@ -11,6 +11,8 @@ a load left out (as the pin damping torques were) or put at the wrong place show
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -73,10 +75,11 @@ def fe_resultant(L: dict, li: int, R, T: LoadTables) -> np.ndarray:
     return out
 
 
-@pytest.mark.parametrize("rail_cubic", [False, True], ids=["linear", "cubic"])
-def test_fe_loads_balance_the_rigid_motion_of_every_link(batch_bag, config_dir, rail_cubic):
-    """Both splits of a roller force between the running-surface table points (link_fe.yaml
-    ``loads.rail_interpolation``) keep the balance."""
+def balance(bag: Path, config_dir: Path, rail_cubic: bool = False, on_stone: bool = False):
+    """The worst force and moment residuals (fractions of the load scale) over every link and step
+    of every 10th LinkLoads block of the bag (``on_stone``: of every block with a ground contact
+    between two grouser tips), the link-steps checked, the largest pin torque and the ground
+    contacts between two tips in those blocks (count, largest force N)."""
     vcfg, _ = load_vehicle_config(config_dir / "vehicle.yaml")
     m, J, g = vcfg.chain.link_mass, vcfg.chain.link_inertia, vcfg.simulation.gravity
     link = LinkModel.from_yaml(config_dir / "link_fe.yaml")
@@ -86,11 +89,15 @@ def test_fe_loads_balance_the_rigid_motion_of_every_link(batch_bag, config_dir, 
 
     plan = plan_of(LinkLoads)
     worst = {"force": 0.0, "moment": 0.0}
-    n_checked, torque_moment = 0, 0.0
-    for k_msg, msg in enumerate(BagReader(batch_bag).messages(["/track/link_loads"])):
-        if k_msg % 10:                                   # every 10th block, all its steps
-            continue
+    n_checked, torque_moment, between, between_f = 0, 0.0, 0, 0.0
+    for k_msg, msg in enumerate(BagReader(bag).messages(["/track/link_loads"])):
         B = block_from_loads(decode(msg.raw, plan)[2])
+        ground = B.contact_partner == GROUND
+        off = ground & (np.abs(B.contact[:, 0, None] - T.grouser_x[None, :]).min(axis=1) > 1e-3)
+        if (not off.any()) if on_stone else k_msg % 10:
+            continue
+        between += int(off.sum())
+        between_f = max(between_f, float(np.hypot(B.contact[off, 2], B.contact[off, 3]).max(initial=0.0)))
         ids = B.link_id
         for k in range(B.n_steps):
             L = classify_loads(B, k, ids, g, T)
@@ -109,10 +116,55 @@ def test_fe_loads_balance_the_rigid_motion_of_every_link(batch_bag, config_dir, 
                 torque_moment = max(torque_moment, np.abs(L["t_mz"][L["t_link"] == li]).max())
                 n_checked += 1
     print(f"\n{n_checked} link-steps: worst force residual {worst['force']:.2e}, moment {worst['moment']:.2e} "
-          f"of the load scale; largest pin torque {torque_moment:.1f} N m")
+          f"of the load scale; largest pin torque {torque_moment:.1f} N m; {between} ground contacts between "
+          f"two tips (largest {between_f / 1e3:.1f} kN)")
+    return worst, n_checked, torque_moment, between, between_f
+
+
+@pytest.mark.parametrize("rail_cubic", [False, True], ids=["linear", "cubic"])
+def test_fe_loads_balance_the_rigid_motion_of_every_link(batch_bag, config_dir, rail_cubic):
+    """Both splits of a roller force between the running-surface table points (link_fe.yaml
+    ``loads.rail_interpolation``) keep the balance."""
+    worst, n_checked, torque_moment, _, _ = balance(batch_bag, config_dir, rail_cubic)
     assert n_checked > 40 * 100
     assert worst["force"] < 1e-3 and worst["moment"] < 1e-3, worst
     assert torque_moment > 1.0          # the pin torques are there and matter for the balance
+
+
+STONE = """description: {value: "a 100 mm stone met within a second", unit: "-", source: "assumed: test"}
+vehicle:
+  terrain:
+    stones: {value: [[1.95, 0.05]], unit: m, source: "assumed: just ahead of the track's front end (1.87 m)"}
+  drive:
+    ramp_time: {value: 0.3, unit: s, source: "assumed: test"}
+suite:
+  sim_node:
+    duration: {value: 1.5, unit: s, source: "assumed: test"}
+"""
+
+
+@pytest.fixture(scope="module")
+def stone_bag(tmp_path_factory) -> Path:
+    """1.5 s of `track-twin simulate --scenario` with a stone met by the front links: their ground
+    contacts lie between the grouser tips (the flat road's are at the tips)."""
+    import subprocess
+    import sys
+
+    d = tmp_path_factory.mktemp("stone")
+    (d / "stone.yaml").write_text(STONE)
+    r = subprocess.run([sys.executable, "-m", "track_twin.cli", "simulate", "--scenario", str(d / "stone.yaml"),
+                        "--out", str(d / "bag"), "--quiet"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return d / "bag"
+
+
+def test_fe_loads_balance_a_link_on_a_stone(stone_bag, config_dir):
+    """The same balance on every step of every block in which a ground contact lies between two
+    grouser tips (a link on the stone): with the nearest-tip reading the moment was off by up to
+    14 % of the load scale on the stone scenario."""
+    worst, n_checked, _, between, between_f = balance(stone_bag, config_dir, on_stone=True)
+    assert between > 500 and between_f > 5e4 and n_checked > 40 * 100
+    assert worst["force"] < 1e-3 and worst["moment"] < 1e-3, worst
 
 
 def test_leaving_out_the_pin_torques_breaks_the_moment_balance(batch_bag, config_dir):
