@@ -16,7 +16,9 @@ It also runs the artefact table (:mod:`track_fe.artefacts`) on the link of the s
 largest stress at the first monitored point, and measures the conditions of the run from the bag
 (speed, distance, peak roller force, the fastest roller-load change in periods of the first
 mode). The first step of the free-free pass at every sample is checked against the bag's own
-/track/link_stress (the estimator's output): ``consistency``.
+/track/link_stress (the estimator's output): ``consistency``. A ``window`` (t0, t1) reports the
+peaks and the conditions over that phase of the run only (a drawbar pull, an obstacle); the passes
+still run from the bag's start, so the window opens on the history before it.
 """
 
 from __future__ import annotations
