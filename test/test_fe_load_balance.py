@@ -2,10 +2,11 @@
 
 On recorded bags (``track-twin simulate``: the default's 2 s, and 1.5 s in which the front links
 meet a stone, whose ground contacts lie between the grouser tips), for every link and every
-integration step of the LinkLoads blocks checked: the resultant of the FE nodal loads the estimator builds from the contacts, pin
-forces and pin torques (the unprojected unit-load columns of the link model, combined as the
-estimator combines them) equals m (a - g) (force, link frame) and J alpha (moment about the
-centre of mass), within 0.1 % of the largest load on the link. The rigid balance is the
+integration step of the LinkLoads blocks checked: the resultant of the FE nodal loads the
+estimator builds from the contacts, pin forces and pin torques (the unprojected unit-load columns
+of the link model, combined as the estimator combines them) equals m (a - g) (force, link frame)
+and J alpha (moment about the centre of mass), within 0.1 % of the largest load on the link. The
+rigid balance is the
 simulation's (m, J of vehicle.yaml); the FE resultants are computed from the FE nodal forces, so
 a load left out (as the pin damping torques were) or put at the wrong place shows up.
 """
