@@ -380,6 +380,19 @@ def test_envelope_over_scenarios_cli(bag, tmp_path, capsys):
             for n in ("a", "b")}
     assert len(rows["a"]) == 6 and rows["a"] == rows["b"]
     assert "of the 2 scenario(s)" in md or "in 2 of 2 scenario(s)" in md
+    # the ground's force on a link: at least the largest at the published instants (ContactForces
+    # decoded by rosbags; the pass sees every step between them too), and not far above it
+    cond = [r.split("|")[1:-1] for r in _table_rows(md, "a") if "| the whole run |" in r][0]
+    peak_ground, ramp_ms = float(cond[8]), float(cond[9])
+    published = 0.0
+    for _, m in _independent(bag, "/track/contacts"):
+        g = np.asarray(m.partner_id) == 1
+        per_link: dict[int, float] = {}
+        for link, f in zip(np.asarray(m.link_id)[g], np.hypot(np.asarray(m.fx)[g], np.asarray(m.fy)[g])):
+            per_link[int(link)] = per_link.get(int(link), 0.0) + float(f)
+        published = max(published, *per_link.values(), 0.0)
+    assert published / 1e3 - 0.05 <= peak_ground <= 1.1 * published / 1e3 and 0.0 < ramp_ms < float("inf")
+    assert "fastest ground-load ramps" in md
     assert cli.main(["envelope", str(tmp_path / "nothing"), "--quiet"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 

@@ -15,10 +15,11 @@ peak static), for two pairs:
 It also runs the artefact table (:mod:`track_fe.artefacts`) on the link of the supported pair's
 largest stress at the first monitored point, and measures the conditions of the run from the bag
 (speed, distance, peak roller force, the fastest roller-load change in periods of the first
-mode). The first step of the free-free pass at every sample is checked against the bag's own
-/track/link_stress (the estimator's output): ``consistency``. A ``window`` (t0, t1) reports the
-peaks and the conditions over that phase of the run only (a drawbar pull, an obstacle); the passes
-still run from the bag's start, so the window opens on the history before it.
+mode, and the same for the ground's force on a link). The first step of the free-free pass at
+every sample is checked against the bag's own /track/link_stress (the estimator's output):
+``consistency``. A ``window`` (t0, t1) reports the peaks and the conditions over that phase of
+the run only (a drawbar pull, an obstacle); the passes still run from the bag's start, so the
+window opens on the history before it.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from track_core.contract import CHASSIS, STATE_TOPICS
+from track_core.contract import CHASSIS, GROUND, STATE_TOPICS
 from track_fe import StressEstimator
 from track_fe.artefacts import VARIANTS, variant_stresses
 from track_fe.link_loads import block_steps
@@ -167,9 +168,10 @@ def _consistency(h, data, links, names) -> float:
     return worst / top if top > 0 else float("nan")
 
 
-def _roller_rates(data, dt: float, window=None) -> tuple[float, float]:
-    """(largest roller + idler normal force on any link (N), the largest change of that force in
-    one step divided by the step (N/s)), from every step of /track/link_loads (in ``window``)."""
+def _contact_rates(data, dt: float, partners, window=None) -> tuple[float, float]:
+    """(largest contact force from ``partners`` on any link (N, the magnitude of each contact
+    summed per link), the largest change of that force in one step divided by the step (N/s)),
+    from every step of /track/link_loads (in ``window``)."""
     peak, rate = 0.0, 0.0
     prev = None
     for i, b in enumerate(data.loads):
@@ -185,7 +187,7 @@ def _roller_rates(data, dt: float, window=None) -> tuple[float, float]:
             if not inside[k]:
                 prev = None
                 continue
-            sel = np.isin(b["contact_partner_id"][sl], ROLLERS)
+            sel = np.isin(b["contact_partner_id"][sl], partners)
             f = np.zeros(n_links)
             np.add.at(f, b["contact_link_id"][sl][sel] - first, np.hypot(b["fx"][sl][sel], b["fy"][sl][sel]))
             peak = max(peak, float(f.max()))
@@ -198,17 +200,21 @@ def _roller_rates(data, dt: float, window=None) -> tuple[float, float]:
 def _conditions(data, t: np.ndarray, dt: float, f1: float, window=None) -> dict[str, float]:
     """What the bag says about the run (or its ``window``): duration (s), distance (m), mean speed
     (km/h), peak roller force (N), the fastest roller-load change as the time to ramp the peak at
-    that rate (s) and in periods of the free-free first mode (-)."""
+    that rate (s) and in periods of the free-free first mode (-), and the same of the ground's
+    force on a link (grouser tips and stones: how fast an obstacle loads a link)."""
     ch = data.body(CHASSIS)
     inside = _in_window(np.asarray(data.t), window)
     x, y = np.asarray(ch["x"])[inside], np.asarray(ch["y"])[inside]
     dist = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
     tw = t[_in_window(t, window)]
     dur = float(tw[-1] - tw[0])
-    peak, rate = _roller_rates(data, dt, window)
+    peak, rate = _contact_rates(data, dt, ROLLERS, window)
     ramp = peak / rate if rate > 0 else float("inf")
+    g_peak, g_rate = _contact_rates(data, dt, (GROUND,), window)
+    g_ramp = g_peak / g_rate if g_rate > 0 else float("inf")
     return {"duration_s": dur, "distance_m": dist, "speed_kmh": 3.6 * dist / dur if dur > 0 else float("nan"),
-            "peak_roller_force_N": peak, "fastest_ramp_s": ramp, "fastest_ramp_periods": ramp * f1}
+            "peak_roller_force_N": peak, "fastest_ramp_s": ramp, "fastest_ramp_periods": ramp * f1,
+            "peak_ground_force_N": g_peak, "fastest_ground_ramp_s": g_ramp, "fastest_ground_ramp_periods": g_ramp * f1}
 
 
 def _artefacts(model, h, t, data, link: int, names) -> tuple[list[ArtefactRow], float]:

@@ -34,9 +34,11 @@ def conditions_table(summaries: list[ScenarioSummary]) -> str:
         given = "; ".join(f"{k} {v}" for k, v in s.given.items()) or "-"
         rows.append((s.name, f"`{s.bag.name}`", _window_text(s), f"{c['duration_s']:.2f}", f"{c['speed_kmh']:.2f}",
                      f"{c['peak_roller_force_N'] / 1e3:.1f}", f"{c['fastest_ramp_s'] * 1e3:.2f}",
-                     f"{c['fastest_ramp_periods']:.1f}", given))
+                     f"{c['fastest_ramp_periods']:.1f}", f"{c['peak_ground_force_N'] / 1e3:.1f}",
+                     f"{c['fastest_ground_ramp_s'] * 1e3:.2f}", f"{c['fastest_ground_ramp_periods']:.1f}", given))
     return _table(("scenario", "bag", "analysed", "duration (s)", "mean speed (km/h)", "peak roller force (kN)",
-                   "fastest roller-load ramp (ms)", "... in periods of mode 1", "stated conditions"), rows)
+                   "fastest roller-load ramp (ms)", "... in periods of mode 1", "peak ground force on a link (kN)",
+                   "fastest ground-load ramp (ms)", "... in periods of mode 1", "stated conditions"), rows)
 
 
 def pairs_table(summaries: list[ScenarioSummary]) -> str:
@@ -97,7 +99,8 @@ def _conditions_text(s: ScenarioSummary) -> str:
     if s.window is not None:
         given += f"{_window_text(s)}, "
     return (f"{given}speed {s.conditions['speed_kmh']:.1f} km/h, fastest roller-load ramp "
-            f"{s.conditions['fastest_ramp_periods']:.1f} periods of mode 1")
+            f"{s.conditions['fastest_ramp_periods']:.1f} periods of mode 1, fastest ground-load ramp "
+            f"{s.conditions['fastest_ground_ramp_periods']:.1f}")
 
 
 def answer(summaries: list[ScenarioSummary], threshold: float = SIGNIFICANT) -> str:
@@ -127,8 +130,10 @@ def answer(summaries: list[ScenarioSummary], threshold: float = SIGNIFICANT) -> 
                          f"underestimate is {100 * p.under:+.2f} % ({s.name}, {p.point}, link {p.link} at "
                          f"t = {p.t:.3f} s).")
     ramps = [s.conditions["fastest_ramp_periods"] for s in summaries]
+    ground = [s.conditions["fastest_ground_ramp_periods"] for s in summaries]
     parts.append(f"The runs' fastest roller-load ramps span {min(ramps):.1f}-{max(ramps):.1f} periods of the link's "
-                 "first mode: a load that rises over many periods is quasi-static for the link.")
+                 f"first mode, their fastest ground-load ramps {min(ground):.1f}-{max(ground):.1f}: a load that rises "
+                 "over many periods is quasi-static for the link.")
     return " ".join(parts)
 
 
