@@ -168,11 +168,12 @@ def _consistency(h, data, links, names) -> float:
     return worst / top if top > 0 else float("nan")
 
 
-def _contact_rates(data, dt: float, partners, window=None) -> tuple[float, float]:
-    """(largest contact force from ``partners`` on any link (N, the magnitude of each contact
-    summed per link), the largest change of that force in one step divided by the step (N/s)),
-    from every step of /track/link_loads (in ``window``)."""
-    peak, rate = 0.0, 0.0
+def _contact_rates(data, dt: float, groups, window=None) -> list[tuple[float, float]]:
+    """Per group of contact partners in ``groups``: (largest contact force from those partners on
+    any link (N, the magnitude of each contact summed per link), the largest change of that force
+    in one step divided by the step (N/s)), from every step of /track/link_loads (in ``window``);
+    one pass over the steps for all groups."""
+    peak, rate = np.zeros(len(groups)), np.zeros(len(groups))
     prev = None
     for i, b in enumerate(data.loads):
         ce, lo = np.asarray(b["contact_end"]), 0
@@ -187,14 +188,17 @@ def _contact_rates(data, dt: float, partners, window=None) -> tuple[float, float
             if not inside[k]:
                 prev = None
                 continue
-            sel = np.isin(b["contact_partner_id"][sl], partners)
-            f = np.zeros(n_links)
-            np.add.at(f, b["contact_link_id"][sl][sel] - first, np.hypot(b["fx"][sl][sel], b["fy"][sl][sel]))
-            peak = max(peak, float(f.max()))
+            partner, link = b["contact_partner_id"][sl], b["contact_link_id"][sl] - first
+            force = np.hypot(b["fx"][sl], b["fy"][sl])
+            f = np.zeros((len(groups), n_links))
+            for g, partners in enumerate(groups):
+                sel = np.isin(partner, partners)
+                np.add.at(f[g], link[sel], force[sel])
+            peak = np.maximum(peak, f.max(axis=1))
             if prev is not None:
-                rate = max(rate, float(np.max(np.abs(f - prev))) / (dt / (int(div[k]) if div.size else 1)))
+                rate = np.maximum(rate, np.abs(f - prev).max(axis=1) / (dt / (int(div[k]) if div.size else 1)))
             prev = f
-    return peak, rate
+    return [(float(p), float(r)) for p, r in zip(peak, rate, strict=True)]
 
 
 def _conditions(data, t: np.ndarray, dt: float, f1: float, window=None) -> dict[str, float]:
@@ -208,9 +212,8 @@ def _conditions(data, t: np.ndarray, dt: float, f1: float, window=None) -> dict[
     dist = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
     tw = t[_in_window(t, window)]
     dur = float(tw[-1] - tw[0])
-    peak, rate = _contact_rates(data, dt, ROLLERS, window)
+    (peak, rate), (g_peak, g_rate) = _contact_rates(data, dt, (ROLLERS, (GROUND,)), window)
     ramp = peak / rate if rate > 0 else float("inf")
-    g_peak, g_rate = _contact_rates(data, dt, (GROUND,), window)
     g_ramp = g_peak / g_rate if g_rate > 0 else float("inf")
     return {"duration_s": dur, "distance_m": dist, "speed_kmh": 3.6 * dist / dur if dur > 0 else float("nan"),
             "peak_roller_force_N": peak, "fastest_ramp_s": ramp, "fastest_ramp_periods": ramp * f1,
@@ -272,7 +275,8 @@ def scenario_summary(name: str, bag, cfg=None, given: dict[str, str] | None = No
     ff = cfg.link
     sup = SupportedLinkModel.from_link(ff)
     t, dt = _step_times(data)
-    _check_window(data, t, _warmup_time(ff, data, dt), window)
+    warm = {pair: _warmup_time(model, data, dt) for pair, model in zip(PAIRS, (ff, sup))}
+    _check_window(data, t, warm["free-free"], window)
     links = np.asarray(cfg.numbering.links)
     reg = regions(data, cfg.veh)
     names = ff.monitored_names
@@ -288,8 +292,7 @@ def scenario_summary(name: str, bag, cfg=None, given: dict[str, str] | None = No
         n_steps = np.unique(np.ceil(h.step - 1e-9)).size
         if n_steps != t.size:
             raise ReportInputError(f"{data.path}: /track/link_loads has gaps ({n_steps} steps for {t.size})")
-        summary.pairs[pair] = _peaks(h, links, _time_of(data, h.step, dt), _warmup_time(model, data, dt), reg,
-                                     data.t, names, window)
+        summary.pairs[pair] = _peaks(h, links, _time_of(data, h.step, dt), warm[pair], reg, data.t, names, window)
         if pair == "free-free":
             summary.consistency = _consistency(h, data, links, names)
     link = summary.pairs["supported"][0].link
