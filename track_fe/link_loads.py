@@ -244,12 +244,11 @@ def ground_weights(x, grouser_x):
     j = 0
     while j < last - 1 and x > grouser_x[j + 1]:
         j += 1
-    span = grouser_x[j + 1] - grouser_x[j]
-    t = (x - grouser_x[j]) / span
-    if t * span < TIP_SNAP:
+    if x - grouser_x[j] < TIP_SNAP:
         return j, 1.0, j, 0.0
-    if (1.0 - t) * span < TIP_SNAP:
+    if grouser_x[j + 1] - x < TIP_SNAP:
         return j + 1, 1.0, j + 1, 0.0
+    t = (x - grouser_x[j]) / (grouser_x[j + 1] - grouser_x[j])
     return j, 1.0 - t, j + 1, t
 
 
