@@ -96,7 +96,8 @@ def balance(bag: Path, config_dir: Path, rail_cubic: bool = False, on_stone: boo
         B = block_from_loads(decode(msg.raw, plan)[2])
         ground = B.contact_partner == GROUND
         off = ground & (np.abs(B.contact[:, 0, None] - T.grouser_x[None, :]).min(axis=1) > 1e-3)
-        if (not off.any()) if on_stone else k_msg % 10:
+        wanted = off.any() if on_stone else k_msg % 10 == 0
+        if not wanted:
             continue
         between += int(off.sum())
         between_f = max(between_f, float(np.hypot(B.contact[off, 2], B.contact[off, 3]).max(initial=0.0)))
