@@ -67,6 +67,7 @@ chain:
   rail_end_radius: {value: 0.008, unit: m, source: "assumed: the tread ends of a forged link are rounded, ~8 mm; a sharp end (0) is a point that a wheel falls off, a force jump at every roller passage"}
   grouser_x: {value: [-0.065, 0.0, 0.065], unit: m, source: "assumed: triple grouser evenly on the 198.9 mm plate (paper's Figure 12 shows three contact points)"}
   grouser_y: {value: -0.055, unit: m, source: "assumed: grouser tips 85 mm below the pin line (plate under the rails, 25 mm grousers)"}
+  plate_y: {value: -0.02163, unit: m, source: "derived: the underside of the FE link's shoe plate (config/link_fe.yaml: plate_thickness 6.634 mm under the rails' bottom, 45 mm below the pin line; test/test_fe_link.py checks it), 33.4 mm above the grouser tips: ground that rises more than that above the tip line between two grousers touches the plate"}
 
 sprocket:
   teeth: {value: 21, unit: "-", source: seed}

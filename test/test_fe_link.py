@@ -77,6 +77,9 @@ def test_mesh_matches_vehicle_yaml(link, chain):
     bottom = nodes[:, 1].min()
     assert abs(bottom - chain.grouser_y) < 1e-3
     tips = nodes[np.abs(nodes[:, 1] - bottom) < 1e-9]
+    # the shoe plate's underside, where the simulation's ground meets the plate between the grousers
+    plate = np.unique(link.mesh.hexes[link.mesh.part == PARTS.index("plate")])
+    assert abs(nodes[plate, 1].min() - chain.plate_y) < 1e-4, (nodes[plate, 1].min(), chain.plate_y)
     for gx in chain.grouser_x:
         near = tips[np.abs(tips[:, 0] - gx) < 0.02]
         assert len(near) > 0 and abs(near[:, 0].mean() - gx) < 1e-3

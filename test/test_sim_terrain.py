@@ -38,6 +38,7 @@ from track_sim.model import (
     P_MAXPEN,
     P_MAXSPEED,
     P_MU,
+    P_PLATEY,
     P_SPROCKET_BODY,
     P_TOL,
     build_model,
@@ -49,7 +50,7 @@ M, J, G = 18.7, 0.1088, 9.81             # one link of config/vehicle.yaml
 KG, CG, GY = 1.0e6, 6.1e3, -0.055          # ground stiffness, damping per tip; tip y in the link frame
 KR, CR = 2.5e7, 1.52e4                     # roller pair stiffness, damping: also a stone's
 GX = (-0.065, 0.0, 0.065)
-CF_FN, CF_FX, CF_FY = 12, 10, 11
+CF_RLX, CF_RLY, CF_FN, CF_FX, CF_FY = 0, 1, 12, 10, 11
 
 
 def terrain_section(**kw) -> SimpleNamespace:
@@ -115,6 +116,28 @@ def test_stone_lifts_block_by_its_diameter():
     assert int(s.ncont[0]) == 1                                     # on the stone only
     assert s.q[1, 1] == pytest.approx(top - GY - M * G / KR, abs=2e-7)
     assert s.q[1, 1] - (ground - GY) > 2 * r - 1e-3                  # lifted off the ground by ~2 r
+
+
+@pytest.mark.parametrize("plate", [True, False], ids=["plate", "tips only"])
+def test_a_ridge_between_two_grousers_carries_the_link_on_its_plate(plate):
+    """A 40 mm ridge under the gap between the middle and the front grouser, higher than the 33.4 mm
+    from the tips to the plate's underside: the link rests on its plate on the ridge's crest (one
+    contact, sunk m g / k, on the tip line below the crest); with tips only it falls through the
+    ridge onto its tips."""
+    allowance, ridge, xc = 0.0334, 0.04, 0.0325
+    t = make_terrain([[-1.0, 0.0], [xc - 0.005, 0.0], [xc, ridge], [xc + 0.005, 0.0], [1.0, 0.0]])
+    s = block(t, (0.0, ridge - allowance - GY + 1e-4, 0.0), mu=0.1, inertia=1e6)
+    s.model.par[P_PLATEY] = GY + allowance if plate else math.inf
+    s.advance(20000)
+    k = int(s.ncont[0])
+    if plate:
+        assert k == 1
+        assert s.q[1, 1] == pytest.approx(ridge - allowance - GY - M * G / KG, abs=2e-7)
+        assert s.cf[0, CF_RLX] == pytest.approx(xc - s.q[1, 0], abs=1e-7)         # below the crest
+        assert s.cf[0, CF_RLY] == pytest.approx(GY, abs=1e-6)                     # on the tip line
+    else:
+        assert k == 3
+        assert s.q[1, 1] == pytest.approx(-GY - M * G / (3 * KG), abs=2e-7)
 
 
 def test_step_down_fall_time_is_free_fall():

@@ -131,6 +131,9 @@ VEHICLE_SCHEMA = {
                                  doc="radius of the rounded ends of the running surface (0: sharp ends)"),
         "grouser_x": Param(list, "m", ge=-1.0, le=1.0, length=3, doc="x of the three grouser tips"),
         "grouser_y": Param(float, "m", ge=-0.5, le=0.5, doc="y of the grouser tips in the link frame"),
+        "plate_y": Param(float, "m", ge=-0.5, le=0.5, optional=True, default=None,
+                         doc="underside of the shoe plate in the link frame (ground between the grousers that "
+                             "rises above it touches the plate; absent: no plate contact)"),
     },
     "sprocket": {
         "teeth": Param(int, "-", ge=3, le=200),
@@ -226,6 +229,9 @@ def _checks() -> tuple:
             return ("chain.grouser_y", "grouser tips must lie below the bushing (outside the loop)")
         if not (ch.rail_y > ch.pin_y):
             return ("chain.rail_y", "the running surface must lie inside the loop, above the pin line")
+        if ch.plate_y is not None and not (ch.grouser_y < ch.plate_y < ch.rail_y):
+            return ("chain.plate_y", "the shoe plate's underside must lie above the grouser tips and below the "
+                                     "running surface")
         return None
 
     def tensioner_at_closure(c: Section):

@@ -24,7 +24,10 @@ geometry):
   grouser_y)`` penetrates by its distance to the closest point of the profile (``-y_tip`` on a
   flat road), normal along it. A stone touches the grousers' envelope (the segment from the first
   to the last tip) by ``radius - distance from the stone's axis``, normal from the axis, with the
-  roller pair's stiffness and damping (a rock is hard; the ground's stiffness is soil's).
+  roller pair's stiffness and damping (a rock is hard; the ground's stiffness is soil's). Ground
+  that rises between the first and last tips more than the grousers' height (``plate_y -
+  grouser_y``: a step's edge, a sharp crest) touches the shoe plate (:func:`_plate`), with the
+  ground's law, on the tip line below its highest point.
   Friction is Coulomb, regularised near zero slip: ``f_t = -mu f_n v_t / sqrt(v_t^2 + eps^2)``
   (``eps = friction_slip_speed``): smooth, no stick state, and within 1 % of Coulomb above ~7 eps of slip speed.
 
@@ -71,6 +74,7 @@ from track_sim.model import (
     P_MU,
     P_PINY,
     P_PITCH,
+    P_PLATEY,
     P_RAILH,
     P_RAILR,
     P_RAILY,
@@ -81,7 +85,7 @@ from track_sim.model import (
     P_TX0,
     P_TYMAX,
 )
-from track_sim.terrain import depth
+from track_sim.terrain import BIN, depth
 
 # float buffer columns
 CF_RLX, CF_RLY, CF_RPX, CF_RPY, CF_NX, CF_NY, CF_DELTA, CF_K, CF_C, CF_MU, CF_FX, CF_FY, CF_FN = range(13)
@@ -168,6 +172,47 @@ def _ground(par, M, b, lx, ly, cb, sb, cf, ci, n):
                        K_GROUND, k)
     for s in range(M.stones.shape[0]):
         n = _stone(par, M.stones[s, 0], M.stones[s, 1], M.stones[s, 2], b, lx, ly, cb, sb, cf, ci, n, 3 + s)
+    return _plate(par, M.terrain_pts, M.terrain_ptr, M.terrain_seg, par[P_TX0], b, lx, ly, cb, sb, cf, ci, n,
+                  3 + M.stones.shape[0])
+
+
+@leaf
+def _plate(par, pts, ptr, seg, x0, b, lx, ly, cb, sb, cf, ci, n, tag):
+    """The ground between the first and last grouser tips of link b against its shoe plate: of the
+    profile's vertices (a step's edge, a crest) between the tips (along them; candidates from the
+    bins over the tips' x), the one furthest above the tip line, if it is above the plate's
+    underside (``plate_y - grouser_y`` above the tips) and within the link's height (below the
+    running surface); none for a link whose underside faces up. Penetration: the depth above the
+    plate, normal the link's +y, the ground's stiffness and damping. The
+    force acts on the tip line below the point (the FE loads split it between the two tips either
+    side, exactly); its moment arm about the plate differs by the grouser height times its
+    tangential part (friction, mu = 0.1)."""
+    allowance = par[P_PLATEY] - par[P_GY]
+    if not allowance < math.inf or cb <= 0.0:          # no plate, or the link's underside faces up
+        return n
+    body = par[P_RAILY] - par[P_PLATEY]                 # a point further in is above the link, not in it
+    gy = par[P_GY]
+    ax, ay = lx + cb * par[P_GX0] - sb * gy, ly + sb * par[P_GX0] + cb * gy
+    ex, ey = lx + cb * par[P_GX0 + 2] - sb * gy, ly + sb * par[P_GX0 + 2] + cb * gy
+    xlo, xhi = min(ax, ex), max(ax, ex)
+    nbins = ptr.shape[0] - 1
+    b0 = min(max(int((xlo - x0) / BIN), 0), nbins - 1)
+    b1 = min(max(int((xhi - x0) / BIN), 0), nbins - 1)
+    dx, dy = ex - ax, ey - ay
+    L2 = dx * dx + dy * dy
+    best, bu = 0.0, 0.0
+    for k in range(b0, b1 + 1):
+        for a in range(ptr[k], ptr[k + 1]):
+            for v in range(seg[a], seg[a] + 2):
+                px, py = pts[v, 0], pts[v, 1]
+                u = ((px - ax) * dx + (py - ay) * dy) / L2                # along the tips, 0 .. 1 between them
+                h = (px - ax) * -sb + (py - ay) * cb - allowance        # above the plate, along the link's +y
+                if 0.0 < u < 1.0 and best < h < body:
+                    best, bu = h, u
+    if best > 0.0:
+        qx, qy = ax + bu * dx, ay + bu * dy
+        n = _store(cf, ci, n, qx - lx, qy - ly, qx, qy, -sb, cb, best, par[P_KG], par[P_CG], par[P_DG], par[P_MU],
+                   b, 0, K_GROUND, tag)
     return n
 
 

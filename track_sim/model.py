@@ -78,7 +78,8 @@ P_TYMAX = 44  # terrain: highest point of ground and stones (m)
 P_SUBSTEPS = 45  # contact events (track_sim.events): a step at one is redone as this many sub-steps (1: never)
 P_KINK = 46  # a link force leaving the line through the last two instants by more than this is one (N; 0: off)
 P_ONSET = 47  # a contact that starts or ends is one if its force on either side of the step exceeds this (N; 0: every)
-N_PAR = 48
+P_PLATEY = 48  # underside of the shoe plate, link frame (m; +inf: no plate contact)
+N_PAR = 49
 
 # ---- layout of the drive state vector `drive` ----
 D_MODE = 0  # 0 hold, 1 profile (cosine ramps, ModelArrays.profile), 2 follow command with bounded acceleration
@@ -277,8 +278,15 @@ def build_model(W, m, joints, drivers, row_order, links=(), wheels=(), wheel_r=(
         db=db, jrow=jrow, drow=drow, ent_row=ent_row, ent_body=ent_body, body_ptr=body_ptr,
         body_ent=body_ent, groups=groups, row_hub=row_hub, nrows=r, bw_max=int(width),
         links=np.asarray(links, np.int64), wheels=np.asarray(wheels, np.int64),
-        wheel_r=np.asarray(wheel_r, float), par=_with_flat_ground(np.zeros(N_PAR) if par is None else par),
+        wheel_r=np.asarray(wheel_r, float), par=_with_flat_ground(_default_par() if par is None else par),
         sb=sb, su=su, srow=srow, sk=sk)
+
+
+def _default_par() -> np.ndarray:
+    """Zero parameters, no shoe-plate contact (vehicle.py fills them from the config)."""
+    par = np.zeros(N_PAR)
+    par[P_PLATEY] = math.inf
+    return par
 
 
 def _with_flat_ground(par: np.ndarray) -> np.ndarray:

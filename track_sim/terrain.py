@@ -17,8 +17,10 @@ Contact (:func:`track_sim.contact.collect`): a tip below the profile penetrates 
 to the closest point of the polyline, along the line to that point (on a face: the face normal;
 past a convex corner: radial from it), so slopes, walls and edges need no special case; a stone
 touches the segment joining a link's first and last grouser tips (so it cannot slip between the
-grousers into the shoe) by ``radius - distance to its axis``. The lookup is a uniform grid of bins over x,
-each listing the segments that overlap it: a tip tests the few segments within ``reach`` of it.
+grousers into the shoe) by ``radius - distance to its axis``; a profile point between the first and
+last tips that rises above the shoe plate's underside (``chain.plate_y``) presses the plate. The
+lookup is a uniform grid of bins over x, each listing the segments that overlap it: a tip tests the
+few segments within ``reach`` of it.
 Beyond the polyline (padded by ``PAD`` of level ground at both ends) the ground goes on level at
 the end's height for ever: a run of any length stays on the road (the flat road once ended 100 m
 ahead, and a 10-min soak at 4.2 km/h drove off it at 88 s: the links fell through and the run

@@ -68,6 +68,7 @@ from track_sim.model import (
     P_ONSET,
     P_PINY,
     P_PITCH,
+    P_PLATEY,
     P_RAILH,
     P_RAILR,
     P_RAILY,
@@ -336,6 +337,7 @@ def model_parameters(c, seat_radius: float) -> np.ndarray:
     par[P_GROUND] = 1.0
     par[P_PITCH], par[P_PINY], par[P_RAILY], par[P_RAILH] = ch.pitch, ch.pin_y, ch.rail_y, ch.rail_half_length
     par[P_BUSH], par[P_GY] = ch.bushing_radius, ch.grouser_y
+    par[P_PLATEY] = math.inf if ch.plate_y is None else ch.plate_y
     par[P_GX0:P_GX0 + 3] = ch.grouser_x
     par[P_RSEAT], par[P_TEETH] = seat_radius, sp.teeth
     par[P_FLANKA], par[P_FLANKH], par[P_CLEAR] = math.radians(sp.flank_angle), sp.flank_height, sp.seat_clearance
