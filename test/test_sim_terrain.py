@@ -39,6 +39,7 @@ from track_sim.model import (
     P_MAXSPEED,
     P_MU,
     P_PLATEY,
+    P_RAILY,
     P_SPROCKET_BODY,
     P_TOL,
     build_model,
@@ -138,6 +139,17 @@ def test_a_ridge_between_two_grousers_carries_the_link_on_its_plate(plate):
     else:
         assert k == 3
         assert s.q[1, 1] == pytest.approx(-GY - M * G / (3 * KG), abs=2e-7)
+
+
+def test_a_link_upside_down_over_a_ridge_does_not_touch_it_with_its_plate():
+    """The plate contact is the underside's: a link turned over (on its way round the idler) with the
+    ridge below its tip line, within its height, gets no ground contact."""
+    allowance, ridge, xc = 0.0334, 0.04, 0.0325
+    t = make_terrain([[-1.0, 0.0], [xc - 0.005, 0.0], [xc, ridge], [xc + 0.005, 0.0], [1.0, 0.0]])
+    s = block(t, (0.0, 0.1, math.pi), mu=0.1, inertia=1e6)
+    s.model.par[P_PLATEY], s.model.par[P_RAILY] = GY + allowance, 0.075    # the ridge 82 mm in, within 97 mm
+    s.advance(1)
+    assert int(s.ncont[0]) == 0
 
 
 def test_step_down_fall_time_is_free_fall():
