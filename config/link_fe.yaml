@@ -34,7 +34,7 @@ mesh:
 
 modal:
   n_modes: {value: 40, unit: "-", source: "derived: docs/convergence.json: 40 modes (up to 6.3 kHz, above the issue's 5 kHz) give the dynamic correction of 80 modes within 10 % at every monitored point; 20 (4.1 kHz) are 26 % low at the rail top (Hunt-Crossley, dt 2.5e-5 s)"}
-  ritz_vectors: {value: 0, unit: "-", source: "derived: test/test_fe_reference.py: 64 (4 blocks) above the 40 modes put a load step within 3.3 % of the full FE, 40 modes alone miss it by 19 %; the vehicle's loads ramp over >= 1.1 T1 (docs/envelope_scenarios.md), where 40 modes are within 1.1 %: none by default"}
+  ritz_vectors: {value: 0, unit: "-", source: "derived: test/test_fe_reference.py: 64 (4 blocks) above the 40 modes put a load step within 3.3 % of the full FE, 40 modes alone miss it by 19 %; with 64 the envelope pass gives the shipped 50 mm step's and stone's gaps to 0.01 points of 40 modes (docs/envelope_scenarios.md): none by default; the step sweep's tip-force turns (load steps) need them"}
   ritz_blocks: {value: 4, unit: "-", source: "derived: test/test_fe_reference.py, with ritz_vectors 64"}
   damping_ratio: {value: 0.01, unit: "-", source: "assumed: 1 % modal damping of a bolted steel assembly; the paper is undamped (0); see bench/bench_fe.py for the sensitivity"}
   shift_hz: {value: 10.0, unit: Hz, source: "assumed: numerical shift, far below the first elastic mode"}
