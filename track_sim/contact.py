@@ -36,8 +36,8 @@ surface point along the normal, grouser tip) in the link frame, the force on the
 frame), its normal component and the penetration.
 
 Buffers: ``cf`` (MAX_CONTACTS, 13) floats, columns ``CF_*``; ``ci`` (MAX_CONTACTS, 4) ints
-(link body, partner body, kind ``K_*``, tooth space; for the ground the grouser 0-2, 3 + s for stone s;
-else -1).
+(link body, partner body, kind ``K_*``, tooth space; for the ground the grouser 0-2, 3 + s for stone s,
+3 + the number of stones for the shoe plate; else -1).
 """
 
 from __future__ import annotations
