@@ -170,17 +170,21 @@ def _ground(par, M, b, lx, ly, cb, sb, cf, ci, n):
         if delta > 0.0:
             n = _store(cf, ci, n, rx, ry, px, py, nx, ny, delta, par[P_KG], par[P_CG], par[P_DG], par[P_MU], b, 0,
                        K_GROUND, k)
+    # the grousers' envelope: the segment from the first to the last tip (stones and the plate)
+    ax, ay = lx + cb * par[P_GX0] - sb * gy, ly + sb * par[P_GX0] + cb * gy
+    ex, ey = lx + cb * par[P_GX0 + 2] - sb * gy, ly + sb * par[P_GX0 + 2] + cb * gy
     for s in range(M.stones.shape[0]):
-        n = _stone(par, M.stones[s, 0], M.stones[s, 1], M.stones[s, 2], b, lx, ly, cb, sb, cf, ci, n, 3 + s)
-    return _plate(par, M.terrain_pts, M.terrain_ptr, M.terrain_seg, par[P_TX0], b, lx, ly, cb, sb, cf, ci, n,
-                  3 + M.stones.shape[0])
+        n = _stone(par, M.stones[s, 0], M.stones[s, 1], M.stones[s, 2], ax, ay, ex, ey, b, lx, ly, cf, ci, n, 3 + s)
+    return _plate(par, M.terrain_pts, M.terrain_ptr, M.terrain_seg, par[P_TX0], ax, ay, ex, ey, b, lx, ly, cb, sb,
+                  cf, ci, n, 3 + M.stones.shape[0])
 
 
 @leaf
-def _plate(par, pts, ptr, seg, x0, b, lx, ly, cb, sb, cf, ci, n, tag):
-    """The ground between the first and last grouser tips of link b against its shoe plate: of the
-    profile's vertices (a step's edge, a crest) between the tips (along them; candidates from the
-    bins over the tips' x), the one furthest above the tip line, if it is above the plate's
+def _plate(par, pts, ptr, seg, x0, ax, ay, ex, ey, b, lx, ly, cb, sb, cf, ci, n, tag):
+    """The ground between the first and last grouser tips (ax, ay), (ex, ey) of link b against its
+    shoe plate: of the profile's vertices (a step's edge, a crest) between the tips (along them;
+    candidates: the vertices of the segments in the bins over the tips' x, a contiguous run, each
+    once), the one furthest above the tip line, if it is above the plate's
     underside (``plate_y - grouser_y`` above the tips) and within the link's height (below the
     running surface); none for a link whose underside faces up. Penetration: the depth above the
     plate, normal the link's +y, the ground's stiffness and damping. The
@@ -191,24 +195,23 @@ def _plate(par, pts, ptr, seg, x0, b, lx, ly, cb, sb, cf, ci, n, tag):
     if not allowance < math.inf or cb <= 0.0:          # no plate, or the link's underside faces up
         return n
     body = par[P_RAILY] - par[P_PLATEY]                 # a point further in is above the link, not in it
-    gy = par[P_GY]
-    ax, ay = lx + cb * par[P_GX0] - sb * gy, ly + sb * par[P_GX0] + cb * gy
-    ex, ey = lx + cb * par[P_GX0 + 2] - sb * gy, ly + sb * par[P_GX0 + 2] + cb * gy
     xlo, xhi = min(ax, ex), max(ax, ex)
     nbins = ptr.shape[0] - 1
     b0 = min(max(int((xlo - x0) / BIN), 0), nbins - 1)
     b1 = min(max(int((xhi - x0) / BIN), 0), nbins - 1)
+    if ptr[b1 + 1] <= ptr[b0]:
+        return n
     dx, dy = ex - ax, ey - ay
     L2 = dx * dx + dy * dy
     best, bu = 0.0, 0.0
-    for k in range(b0, b1 + 1):
-        for a in range(ptr[k], ptr[k + 1]):
-            for v in range(seg[a], seg[a] + 2):
-                px, py = pts[v, 0], pts[v, 1]
-                u = ((px - ax) * dx + (py - ay) * dy) / L2                # along the tips, 0 .. 1 between them
-                h = (px - ax) * -sb + (py - ay) * cb - allowance        # above the plate, along the link's +y
-                if 0.0 < u < 1.0 and best < h < body:
-                    best, bu = h, u
+    # a bin lists its segments in ascending order and the polyline is ordered in x, so the segments
+    # of bins b0..b1 run from the first of b0 to the last of b1: their vertices, each once
+    for v in range(seg[ptr[b0]], seg[ptr[b1 + 1] - 1] + 2):
+        px, py = pts[v, 0], pts[v, 1]
+        u = ((px - ax) * dx + (py - ay) * dy) / L2                # along the tips, 0 .. 1 between them
+        h = (px - ax) * -sb + (py - ay) * cb - allowance        # above the plate, along the link's +y
+        if 0.0 < u < 1.0 and best < h < body:
+            best, bu = h, u
     if best > 0.0:
         qx, qy = ax + bu * dx, ay + bu * dy
         n = _store(cf, ci, n, qx - lx, qy - ly, qx, qy, -sb, cb, best, par[P_KG], par[P_CG], par[P_DG], par[P_MU],
@@ -217,15 +220,12 @@ def _plate(par, pts, ptr, seg, x0, b, lx, ly, cb, sb, cf, ci, n, tag):
 
 
 @leaf
-def _stone(par, sx, sy, r, b, lx, ly, cb, sb, cf, ci, n, tag):
+def _stone(par, sx, sy, r, ax, ay, ex, ey, b, lx, ly, cf, ci, n, tag):
     """A stone (axis sx, sy, radius r) against the grousers of link b: the segment from the first
-    to the last grouser tip (the grousers' envelope: a stone larger than the grouser spacing cannot
+    grouser tip (ax, ay) to the last (ex, ey) (the grousers' envelope: a stone larger than the grouser spacing cannot
     pass between them), penetration ``r - distance(axis, segment)``, normal from the axis. A rock
     is as stiff as steel on steel: the roller pair's stiffness and damping (the ground's 1e6 N/m
     per tip is soil; under a roller's share of the weight a tip would sink through the stone)."""
-    gy = par[P_GY]
-    ax, ay = lx + cb * par[P_GX0] - sb * gy, ly + sb * par[P_GX0] + cb * gy
-    ex, ey = lx + cb * par[P_GX0 + 2] - sb * gy, ly + sb * par[P_GX0 + 2] + cb * gy
     dx, dy = ex - ax, ey - ay
     L2 = dx * dx + dy * dy
     u = ((sx - ax) * dx + (sy - ay) * dy) / L2 if L2 > 0.0 else 0.0
