@@ -119,22 +119,29 @@ def test_stone_lifts_block_by_its_diameter():
     assert s.q[1, 1] - (ground - GY) > 2 * r - 1e-3                  # lifted off the ground by ~2 r
 
 
+ALLOWANCE, RIDGE, RIDGE_X = 0.0334, 0.04, 0.0325   # tips to plate underside; a ridge's height and x
+
+
+def ridge_terrain():
+    """Level ground with a 40 mm ridge, 10 mm wide, under the gap between the middle and the front
+    grouser of a link at x = 0: higher than the tips-to-plate allowance."""
+    return make_terrain([[-1.0, 0.0], [RIDGE_X - 0.005, 0.0], [RIDGE_X, RIDGE], [RIDGE_X + 0.005, 0.0], [1.0, 0.0]])
+
+
 @pytest.mark.parametrize("plate", [True, False], ids=["plate", "tips only"])
 def test_a_ridge_between_two_grousers_carries_the_link_on_its_plate(plate):
     """A 40 mm ridge under the gap between the middle and the front grouser, higher than the 33.4 mm
     from the tips to the plate's underside: the link rests on its plate on the ridge's crest (one
     contact, sunk m g / k, on the tip line below the crest); with tips only it falls through the
     ridge onto its tips."""
-    allowance, ridge, xc = 0.0334, 0.04, 0.0325
-    t = make_terrain([[-1.0, 0.0], [xc - 0.005, 0.0], [xc, ridge], [xc + 0.005, 0.0], [1.0, 0.0]])
-    s = block(t, (0.0, ridge - allowance - GY + 1e-4, 0.0), mu=0.1, inertia=1e6)
-    s.model.par[P_PLATEY] = GY + allowance if plate else math.inf
+    s = block(ridge_terrain(), (0.0, RIDGE - ALLOWANCE - GY + 1e-4, 0.0), mu=0.1, inertia=1e6)
+    s.model.par[P_PLATEY] = GY + ALLOWANCE if plate else math.inf
     s.advance(20000)
     k = int(s.ncont[0])
     if plate:
         assert k == 1
-        assert s.q[1, 1] == pytest.approx(ridge - allowance - GY - M * G / KG, abs=2e-7)
-        assert s.cf[0, CF_RLX] == pytest.approx(xc - s.q[1, 0], abs=1e-7)         # below the crest
+        assert s.q[1, 1] == pytest.approx(RIDGE - ALLOWANCE - GY - M * G / KG, abs=2e-7)
+        assert s.cf[0, CF_RLX] == pytest.approx(RIDGE_X - s.q[1, 0], abs=1e-7)    # below the crest
         assert s.cf[0, CF_RLY] == pytest.approx(GY, abs=1e-6)                     # on the tip line
     else:
         assert k == 3
@@ -144,10 +151,8 @@ def test_a_ridge_between_two_grousers_carries_the_link_on_its_plate(plate):
 def test_a_link_upside_down_over_a_ridge_does_not_touch_it_with_its_plate():
     """The plate contact is the underside's: a link turned over (on its way round the idler) with the
     ridge below its tip line, within its height, gets no ground contact."""
-    allowance, ridge, xc = 0.0334, 0.04, 0.0325
-    t = make_terrain([[-1.0, 0.0], [xc - 0.005, 0.0], [xc, ridge], [xc + 0.005, 0.0], [1.0, 0.0]])
-    s = block(t, (0.0, 0.1, math.pi), mu=0.1, inertia=1e6)
-    s.model.par[P_PLATEY], s.model.par[P_RAILY] = GY + allowance, 0.075    # the ridge 82 mm in, within 97 mm
+    s = block(ridge_terrain(), (0.0, 0.1, math.pi), mu=0.1, inertia=1e6)
+    s.model.par[P_PLATEY], s.model.par[P_RAILY] = GY + ALLOWANCE, 0.075    # the ridge 82 mm in, within 97 mm
     s.advance(1)
     assert int(s.ncont[0]) == 0
 
